@@ -1,0 +1,169 @@
+"""Read and write convmotion weights files (format v1, SPEC.md section 2).
+
+    save(path, model, norm, cfg)     write format v1 (safetensors)
+    load(path) -> (model, norm, cfg) read it back, checking every shape
+
+CLI: convert a training checkpoint into a format-v1 file:
+
+    tools/.venv/bin/python tools/export.py --checkpoint ckpt.pt --output model.safetensors
+
+Training checkpoint layout (a dict written with torch.save, e.g. by tools/train.py):
+
+    {
+      "model":  ConvSeq2Seq.state_dict()   # keys long.conv1.weight ... decoder.fc2.bias
+      "config": Config.to_json()           # JSON string (a dict is accepted too)
+      "norm":   {"mean": [raw_dim], "std": [raw_dim], "dims_to_use": [D]}
+                # torch tensors, numpy arrays or lists; std of unused dims = 1.0;
+                # dims_to_use increasing integer indices into the raw vector
+      ...                                  # any other keys (optimizer, step, ...) ignored
+    }
+
+Tensors/lists load with torch.load(weights_only=True); numpy arrays need a full
+unpickle, which is attempted only as a fallback (checkpoints are trusted local files).
+
+Format v1: all weights F32, norm.mean / norm.std F32 [raw_dim], norm.dims_to_use I64 [D],
+__metadata__ = {"format": "convmotion", "format_version": "1", "config": <json>}.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import struct
+import sys
+
+import numpy as np
+import torch
+from safetensors import safe_open
+import safetensors.numpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from reference import Config, ConvSeq2Seq, Normalization  # noqa: E402
+
+FORMAT = "convmotion"
+FORMAT_VERSION = "1"
+
+
+def _np(x, dtype):
+    if isinstance(x, torch.Tensor):
+        x = x.detach().cpu().numpy()
+    return np.ascontiguousarray(np.asarray(x, dtype=dtype))
+
+
+def _check_norm(norm: Normalization, cfg: Config):
+    if norm.mean.shape != (cfg.raw_dim,) or norm.std.shape != (cfg.raw_dim,):
+        raise ValueError(f"norm.mean/std must be [{cfg.raw_dim}], got {norm.mean.shape}/{norm.std.shape}")
+    d = norm.dims_to_use
+    if d.shape != (cfg.input_dim,):
+        raise ValueError(f"norm.dims_to_use must be [{cfg.input_dim}], got {d.shape}")
+    if d.size and (d[0] < 0 or d[-1] >= cfg.raw_dim or np.any(np.diff(d) <= 0)):
+        raise ValueError("norm.dims_to_use must be increasing indices in [0, raw_dim)")
+    if not np.all(np.isfinite(norm.std)) or np.any(norm.std <= 0):
+        raise ValueError("norm.std must be finite and positive")
+
+
+def tensors_of(model: ConvSeq2Seq, norm: Normalization, cfg: Config) -> dict:
+    """The format-v1 tensor dict (numpy arrays)."""
+    _check_norm(norm, cfg)
+    ref = ConvSeq2Seq(cfg).state_dict()
+    sd = model.state_dict()
+    if set(sd) != set(ref):
+        raise ValueError(f"state_dict keys differ from format v1: {sorted(set(sd) ^ set(ref))}")
+    out = {}
+    for k, v in sd.items():
+        if tuple(v.shape) != tuple(ref[k].shape):
+            raise ValueError(f"{k}: shape {tuple(v.shape)} does not match config {tuple(ref[k].shape)}")
+        out[k] = _np(v, "<f4")
+    out["norm.mean"] = _np(norm.mean, "<f4")
+    out["norm.std"] = _np(norm.std, "<f4")
+    out["norm.dims_to_use"] = _np(norm.dims_to_use, "<i8")
+    return out
+
+
+def serialize(tensors: dict, metadata: dict) -> bytes:
+    """safetensors bytes with a deterministic header.
+
+    The safetensors library writes `__metadata__` from a hash map, so its key order (and
+    hence the file bytes) changes from run to run. We let the library serialize, then
+    re-emit the same JSON header with the metadata keys sorted (padding with spaces to a
+    multiple of 8, as the library does); tensor bytes and offsets are untouched.
+    """
+    raw = safetensors.numpy.save(tensors, metadata=metadata)
+    n = struct.unpack("<Q", raw[:8])[0]
+    hdr = json.loads(raw[8:8 + n])
+    md = hdr.pop("__metadata__", None)
+    out = {}
+    if md is not None:
+        out["__metadata__"] = {k: md[k] for k in sorted(md)}
+    out.update(hdr)  # tensor entries keep the library's order
+    h = json.dumps(out, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
+    h += b" " * (-len(h) % 8)
+    return struct.pack("<Q", len(h)) + h + raw[8 + n:]
+
+
+def save(path, model: ConvSeq2Seq, norm: Normalization, cfg: Config) -> None:
+    meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "config": cfg.to_json()}
+    data = serialize(tensors_of(model, norm, cfg), meta)
+    with open(path, "wb") as f:
+        f.write(data)
+
+
+def load(path):
+    """-> (model [float32, eval mode], norm, cfg). Raises ValueError on any mismatch."""
+    with safe_open(str(path), framework="np") as f:
+        meta = f.metadata() or {}
+        if meta.get("format") != FORMAT or meta.get("format_version") != FORMAT_VERSION:
+            raise ValueError(f"{path}: not a convmotion format-v1 file (metadata {meta})")
+        cfg = Config.from_json(meta["config"])
+        t = {k: f.get_tensor(k) for k in f.keys()}
+    for k in ("norm.mean", "norm.std"):
+        if k not in t or t[k].dtype != np.float32:
+            raise ValueError(f"{path}: {k} missing or not F32")
+    if "norm.dims_to_use" not in t or t["norm.dims_to_use"].dtype != np.int64:
+        raise ValueError(f"{path}: norm.dims_to_use missing or not I64")
+    norm = Normalization(t.pop("norm.mean"), t.pop("norm.std"), t.pop("norm.dims_to_use"))
+    _check_norm(norm, cfg)
+    model = ConvSeq2Seq(cfg)
+    ref = model.state_dict()
+    if set(t) != set(ref):
+        raise ValueError(f"{path}: tensor names differ from format v1: {sorted(set(t) ^ set(ref))}")
+    for k, v in t.items():
+        if v.dtype != np.float32:
+            raise ValueError(f"{path}: {k} is {v.dtype}, expected F32")
+        if tuple(v.shape) != tuple(ref[k].shape):
+            raise ValueError(f"{path}: {k} has shape {v.shape}, config needs {tuple(ref[k].shape)}")
+    model.load_state_dict({k: torch.from_numpy(v.copy()) for k, v in t.items()}, strict=True)
+    return model.eval(), norm, cfg
+
+
+def load_checkpoint(path):
+    """Training checkpoint (layout at the top of this file) -> (model, norm, cfg)."""
+    try:
+        ck = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:  # e.g. numpy arrays inside "norm"
+        ck = torch.load(path, map_location="cpu", weights_only=False)
+    cfg = ck["config"]
+    cfg = Config.from_json(cfg) if isinstance(cfg, (str, bytes, dict)) else cfg
+    n = ck["norm"]
+    norm = Normalization(_np(n["mean"], np.float64), _np(n["std"], np.float64),
+                         _np(n["dims_to_use"], np.int64))
+    model = ConvSeq2Seq(cfg)
+    model.load_state_dict(ck["model"], strict=True)
+    return model.eval(), norm, cfg
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="Training checkpoint -> convmotion format-v1 safetensors")
+    ap.add_argument("--checkpoint", required=True, help="torch.save'd dict {model, config, norm}")
+    ap.add_argument("--output", required=True, help="output .safetensors path")
+    a = ap.parse_args(argv)
+    model, norm, cfg = load_checkpoint(a.checkpoint)
+    save(a.output, model, norm, cfg)
+    load(a.output)  # self-check
+    n = sum(p.numel() for p in model.parameters())
+    print(f"wrote {a.output}: {cfg.dataset}, padding {cfg.padding}, D={cfg.input_dim}, "
+          f"raw_dim={cfg.raw_dim}, {len(cfg.classes)} classes, {n} parameters")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,90 @@
+"""Round-trip checks of tools/export.py (format v1, SPEC.md section 2).
+
+Run: tools/.venv/bin/python -m pytest tools/test_export.py -q   (not part of CI)
+"""
+import json
+import os
+import struct
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import export  # noqa: E402
+from reference import Config, ConvSeq2Seq, Normalization  # noqa: E402
+
+CFG = Config(raw_dim=27, input_dim=24, padding="same", channels=(4, 8, 8), hidden=16,
+             decoder_hidden=12, classes=["walk", "run"], dataset="test")
+
+
+def make():
+    torch.manual_seed(0)
+    model = ConvSeq2Seq(CFG)
+    rng = np.random.default_rng(0)
+    raw = rng.normal(size=(300, CFG.raw_dim)) * 0.5
+    raw[:, [0, 7, 20]] = 0.25
+    return model, Normalization.from_frames(raw)
+
+
+def read_header(path):
+    with open(path, "rb") as f:
+        n = struct.unpack("<Q", f.read(8))[0]
+        return json.loads(f.read(n))
+
+
+def test_roundtrip(tmp_path):
+    model, norm = make()
+    p = tmp_path / "m.safetensors"
+    export.save(p, model, norm, CFG)
+    hdr = read_header(p)
+    meta = hdr.pop("__metadata__")
+    assert meta["format"] == "convmotion" and meta["format_version"] == "1"
+    assert Config.from_json(meta["config"]) == CFG
+    assert hdr["norm.dims_to_use"]["dtype"] == "I64" and hdr["norm.dims_to_use"]["shape"] == [24]
+    assert hdr["norm.mean"]["dtype"] == "F32" and hdr["norm.std"]["shape"] == [27]
+    assert hdr["long.fc.weight"]["shape"] == [18, model.long.flat_features]
+    assert all(v["dtype"] == "F32" for k, v in hdr.items() if k != "norm.dims_to_use")
+    m2, n2, c2 = export.load(p)
+    assert c2 == CFG
+    for k, v in model.state_dict().items():
+        assert torch.equal(m2.state_dict()[k], v)
+    np.testing.assert_array_equal(n2.mean, norm.mean.astype(np.float32))
+    np.testing.assert_array_equal(n2.std, norm.std.astype(np.float32))
+    np.testing.assert_array_equal(n2.dims_to_use, norm.dims_to_use)
+    assert n2.std[7] == 1.0
+    # saving again gives identical bytes (the library's metadata order is random per call)
+    for i in range(6):
+        p2 = tmp_path / f"m{i}.safetensors"
+        export.save(p2, m2, n2, c2)
+        assert p.read_bytes() == p2.read_bytes()
+
+
+def test_rejects_mismatch(tmp_path):
+    model, norm = make()
+    bad = Normalization(norm.mean, norm.std, norm.dims_to_use[:-1])
+    with pytest.raises(ValueError):
+        export.save(tmp_path / "x.safetensors", model, bad, CFG)
+    other = Config(**{**CFG.__dict__, "hidden": 8})
+    with pytest.raises(ValueError):
+        export.save(tmp_path / "x.safetensors", model, norm, other)
+
+
+@pytest.mark.parametrize("as_numpy", [False, True])
+def test_cli(tmp_path, as_numpy):
+    model, norm = make()
+    conv = (lambda a: a) if as_numpy else torch.from_numpy
+    ck = {"model": model.state_dict(), "config": CFG.to_json(), "step": 3,
+          "norm": {"mean": conv(norm.mean), "std": conv(norm.std), "dims_to_use": conv(norm.dims_to_use)}}
+    torch.save(ck, tmp_path / "ckpt.pt")
+    out = tmp_path / "out.safetensors"
+    subprocess.run([sys.executable, os.path.join(HERE, "export.py"), "--checkpoint",
+                    str(tmp_path / "ckpt.pt"), "--output", str(out)], check=True)
+    m2, n2, c2 = export.load(out)
+    assert c2 == CFG
+    for k, v in model.state_dict().items():
+        assert torch.equal(m2.state_dict()[k], v)
+    np.testing.assert_array_equal(n2.dims_to_use, norm.dims_to_use)
