@@ -1,0 +1,25 @@
+// Shared pieces of the motionpred subcommands.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace motionpred {
+
+// Each subcommand registers its options on `app` and returns the function that runs it
+// after parsing. A run function throws convmotion::Error on failure.
+using Run = std::function<void()>;
+Run add_predict(CLI::App& app);
+Run add_info(CLI::App& app);
+
+// Writes `content` to `path` atomically (temporary file in the same folder, then rename):
+// on any error no file named `path` is created or changed. "-" writes to stdout.
+void write_file_atomic(const std::string& path, const std::string& content);
+
+// Several outputs that must all appear or none: writes every temporary file first, then
+// renames them all.
+void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files);
+
+}  // namespace motionpred

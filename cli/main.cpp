@@ -1,0 +1,44 @@
+// motionpred: forecasts human motion with a convmotion weights file.
+#include <iostream>
+#include <string>
+
+#include "cli.hpp"
+#include "convmotion/convmotion.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"motionpred: forecast human motion with a ConvSeq2Seq model (format-v1 weights)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("motionpred ") + CONVMOTION_VERSION);
+  std::vector<std::pair<CLI::App*, motionpred::Run>> commands;
+  auto add = [&](motionpred::Run (*adder)(CLI::App&)) {
+    const size_t before = app.get_subcommands({}).size();
+    motionpred::Run run = adder(app);
+    commands.emplace_back(app.get_subcommands({})[before], std::move(run));
+  };
+  add(motionpred::add_predict);
+  add(motionpred::add_info);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string what = e.what();
+    for (char& c : what)
+      if (c == '\n') c = ' ';
+    std::cerr << "motionpred: " << what << " (see motionpred --help)\n";
+    return 2;
+  }
+  try {
+    for (auto& [sub, run] : commands)
+      if (sub->parsed()) run();
+  } catch (const std::exception& e) {
+    std::cerr << "motionpred: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,112 @@
+// convmotion: CPU inference for the convolutional sequence-to-sequence model of human
+// motion (Li et al., CVPR 2018).
+//
+//   auto model = convmotion::Model::load("weights/cmu.safetensors");  // validate + pack once
+//   convmotion::Forecaster forecaster(model);                           // owns scratch memory
+//   std::vector<float> future = forecaster.forecast(seed, /*batch=*/1, /*horizon=*/25);
+//
+// Poses are raw vectors (the dataset files' format: `raw_dim` floats a frame, root position
+// then exponential maps); normalization both ways happens inside. Every size comes from the
+// weights file's config.
+//
+// Threading: a loaded Model is immutable; share one `std::shared_ptr<const Model>` between
+// any number of threads. A Forecaster owns mutable scratch memory: use one per thread.
+// Errors: every function reports failure by throwing convmotion::Error; the library never
+// prints and never exits.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace convmotion {
+
+// One-line, human-readable description of what went wrong and where
+// (file, tensor or config field; expected and actual value).
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Padding { kValid, kSame };  // `same` follows TensorFlow (extra zeros at the end)
+
+// The `config` object of a format-v1 file (SPEC section 2), checked against the tensors.
+struct Config {
+  int raw_dim = 0;      // numbers per raw pose vector (117 CMU, 99 H3.6M)
+  int input_dim = 0;    // D: normalized dims the network sees (len of norm.dims_to_use)
+  int seed_length = 0;  // frames a forecast needs (50)
+  int long_frames = 0;  // first frames of the seed seen by the long-term encoder (49)
+  int window = 0;       // frames seen by the short-term encoder (20)
+  std::vector<int> channels;  // output channels of the three convolutions (64, 128, 128)
+  int kernel_t = 0, kernel_d = 0;  // convolution kernel (2 x 7)
+  int stride_t = 0, stride_d = 0;  // convolution stride (2 x 2)
+  Padding padding = Padding::kValid;
+  float leaky_slope = 0.f;  // 0.2
+  int hidden = 0;           // z_long / z_short size (512)
+  int decoder_hidden = 0;   // decoder fc1 width (512)
+  std::vector<std::string> classes;  // action names of the class logits, may be empty
+  int frame_ms = 0;                  // milliseconds between frames (40)
+  std::string dataset;               // "cmu", "h36m" or free text
+};
+
+struct TensorInfo {
+  std::string name;
+  std::string dtype;  // "F32" or "I64"
+  std::vector<int64_t> shape;
+  int64_t bytes = 0;
+};
+
+class Model {
+ public:
+  // Reads, validates (every tensor against the config, before using any data) and packs a
+  // format-v1 weights file. Throws Error naming the file and what is wrong.
+  static std::shared_ptr<const Model> load(const std::string& path);
+
+  const Config& config() const;
+  const std::vector<TensorInfo>& tensors() const;  // as stored in the file
+  int64_t parameter_count() const;                 // network weights, without norm.*
+  // Multiply-adds of one forecast of `horizon` frames at batch 1, counted naively (every
+  // short-term window encoded from scratch), as SPEC section 1 counts them.
+  int64_t multiply_adds(int horizon) const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+  explicit Model(std::unique_ptr<Impl> impl);
+  ~Model();
+
+ private:
+  std::unique_ptr<const Impl> impl_;
+};
+
+// Runs forecasts for one thread. All scratch memory is allocated by the constructor for up
+// to `max_batch` sequences; forecast() allocates nothing (larger batches run in chunks).
+class Forecaster {
+ public:
+  explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1);
+  ~Forecaster();
+  Forecaster(Forecaster&&) noexcept;
+  Forecaster& operator=(Forecaster&&) noexcept;
+
+  // seeds: batch x seed_length x raw_dim raw poses, row-major.
+  // out:   batch x horizon x raw_dim raw poses, row-major. horizon >= 1.
+  // Sequence i of a batch gets exactly the result of forecasting it alone.
+  void forecast(const float* seeds, int batch, int horizon, float* out);
+  std::vector<float> forecast(const std::vector<float>& seeds, int batch, int horizon);
+
+  // Class probabilities (softmax of the long-term encoder's logits), batch x classes().size().
+  // Throws Error if the model has no classes.
+  void classify(const float* seeds, int batch, float* probabilities);
+
+  const Model& model() const { return *model_; }
+  int max_batch() const;
+  size_t scratch_bytes() const;  // memory this object owns, for sizing budgets
+
+ private:
+  struct Scratch;
+  std::shared_ptr<const Model> model_;
+  std::unique_ptr<Scratch> scratch_;
+};
+
+}  // namespace convmotion

@@ -1,0 +1,203 @@
+#include "csv.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sys/stat.h>
+
+#include "convmotion/convmotion.hpp"
+
+namespace convmotion {
+namespace {
+
+[[noreturn]] void fail_at(const std::string& source, size_t line, size_t col, const std::string& what) {
+  throw Error(source + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + what);
+}
+
+bool is_blank(char c) { return c == ' ' || c == '\t'; }
+
+std::string quoted(std::string_view s) {
+  constexpr size_t kShown = 40;
+  std::string out(s.substr(0, kShown));
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20) c = '?';
+  return "'" + out + (s.size() > kShown ? "...'" : "'");
+}
+
+enum class FieldKind { kNumber, kName, kBad };
+
+// Parses one trimmed field. On kBad, *why says what is wrong and *offset where.
+FieldKind parse_field(std::string_view f, float* value, std::string* why, size_t* offset) {
+  *offset = 0;
+  if (f.empty()) {
+    *why = "empty field (expected a number)";
+    return FieldKind::kBad;
+  }
+  size_t start = (f[0] == '+') ? 1 : 0;  // from_chars rejects a leading '+'; people write it
+  const char* first = f.data() + start;
+  const char* last = f.data() + f.size();
+  float v = 0.f;
+  const auto [ptr, ec] = std::from_chars(first, last, v, std::chars_format::general);
+  if (ec == std::errc::invalid_argument) {
+    // A field that starts like a word may be a column name of a header row.
+    const unsigned char c0 = static_cast<unsigned char>(f[0] == '"' && f.size() > 1 ? f[1] : f[0]);
+    *why = quoted(f) + " is not a number";
+    return (std::isalpha(c0) || c0 == '_') ? FieldKind::kName : FieldKind::kBad;
+  }
+  if (ec == std::errc::result_out_of_range) {
+    *why = quoted(f) + " is out of the float range";
+    return FieldKind::kBad;
+  }
+  if (ptr != last) {
+    *offset = static_cast<size_t>(ptr - f.data());
+    *why = "trailing characters " + quoted(std::string_view(ptr, static_cast<size_t>(last - ptr))) +
+           " after the number in " + quoted(f);
+    return FieldKind::kBad;
+  }
+  if (!std::isfinite(v)) {
+    *why = quoted(f) + " is not a finite number (NaN and Inf are rejected)";
+    return FieldKind::kBad;
+  }
+  *value = v;
+  return FieldKind::kNumber;
+}
+
+struct Field {
+  std::string_view text;  // trimmed
+  size_t column;          // 1-based column of the trimmed text's first character
+};
+
+void split_fields(std::string_view line, std::vector<Field>* out) {
+  out->clear();
+  size_t begin = 0;
+  while (true) {
+    size_t end = line.find(',', begin);
+    if (end == std::string_view::npos) end = line.size();
+    size_t a = begin, b = end;
+    while (a < b && is_blank(line[a])) ++a;
+    while (b > a && is_blank(line[b - 1])) --b;
+    out->push_back({line.substr(a, b - a), a + 1});
+    if (end == line.size()) break;
+    begin = end + 1;
+  }
+}
+
+}  // namespace
+
+PoseTable parse_pose_csv(std::string_view text, const std::string& source, int expected_cols,
+                         const CsvLimits& limits) {
+  if (text.size() > limits.max_file_bytes)
+    throw Error(source + ": file is " + std::to_string(text.size()) + " bytes, over the limit of " +
+                std::to_string(limits.max_file_bytes));
+  if (text.size() >= 3 && std::memcmp(text.data(), "\xEF\xBB\xBF", 3) == 0) text.remove_prefix(3);
+
+  // Split into lines first so trailing empty lines can be told from interior ones.
+  std::vector<std::string_view> lines;
+  for (size_t pos = 0; pos < text.size();) {
+    size_t nl = text.find('\n', pos);
+    if (nl == std::string_view::npos) nl = text.size();
+    std::string_view l = text.substr(pos, nl - pos);
+    if (l.size() > limits.max_line_bytes)
+      fail_at(source, lines.size() + 1, limits.max_line_bytes + 1,
+              "line is longer than the limit of " + std::to_string(limits.max_line_bytes) + " bytes");
+    if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+    lines.push_back(l);
+    pos = nl + 1;
+  }
+  auto blank = [](std::string_view l) { return std::all_of(l.begin(), l.end(), is_blank); };
+  while (!lines.empty() && blank(lines.back())) lines.pop_back();
+  if (lines.empty()) throw Error(source + ": no frames (the file is empty)");
+
+  PoseTable table;
+  table.cols = expected_cols;
+  std::vector<Field> fields;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const size_t line_no = i + 1;
+    if (blank(lines[i])) fail_at(source, line_no, 1, "empty line between frames");
+    split_fields(lines[i], &fields);
+    const bool first = (i == 0);
+    const size_t row_start = table.values.size();
+    size_t names = 0, first_name = 0;
+    std::string first_name_why;
+    for (size_t k = 0; k < fields.size(); ++k) {
+      float v = 0.f;
+      std::string why;
+      size_t off = 0;
+      const FieldKind kind = parse_field(fields[k].text, &v, &why, &off);
+      if (kind == FieldKind::kNumber) {
+        table.values.push_back(v);
+        continue;
+      }
+      if (kind == FieldKind::kName && first) {
+        if (names++ == 0) {
+          first_name = k;
+          first_name_why = why;
+        }
+        continue;
+      }
+      fail_at(source, line_no, fields[k].column + off, "field " + std::to_string(k + 1) + ": " + why);
+    }
+    if (names > 0) {
+      // A header row: only names, and as many as there are columns.
+      if (names != fields.size())
+        fail_at(source, line_no, fields[first_name].column, "field " + std::to_string(first_name + 1) + ": " + first_name_why);
+      if (expected_cols >= 0 && fields.size() != static_cast<size_t>(expected_cols))
+        fail_at(source, line_no, 1,
+                "header row has " + std::to_string(fields.size()) + " names, expected " + std::to_string(expected_cols));
+      if (table.cols < 0) table.cols = static_cast<int>(fields.size());
+      continue;
+    }
+    const size_t got = table.values.size() - row_start;
+    if (table.cols < 0) table.cols = static_cast<int>(got);
+    if (got != static_cast<size_t>(table.cols)) {
+      const size_t col = got > static_cast<size_t>(table.cols) ? fields[table.cols].column : lines[i].size() + 1;
+      fail_at(source, line_no, col,
+              "line has " + std::to_string(got) + " numbers, expected " + std::to_string(table.cols) +
+                  (expected_cols >= 0 ? " (the model's raw_dim)" : " (as on the first line)"));
+    }
+    table.line.push_back(static_cast<int>(line_no));
+    ++table.rows;
+  }
+  if (table.rows == 0) throw Error(source + ": no frames (only a header row)");
+  return table;
+}
+
+PoseTable read_pose_csv(const std::string& path, int expected_cols, const CsvLimits& limits) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw Error(path + ": cannot open: " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode) && !S_ISCHR(st.st_mode))
+    throw Error(path + ": not a regular file");
+  if (S_ISREG(st.st_mode) && static_cast<uint64_t>(st.st_size) > limits.max_file_bytes)
+    throw Error(path + ": file is " + std::to_string(st.st_size) + " bytes, over the limit of " +
+                std::to_string(limits.max_file_bytes));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
+  std::string text;
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    text.append(buf, static_cast<size_t>(in.gcount()));
+    if (text.size() > limits.max_file_bytes)
+      throw Error(path + ": file is over the limit of " + std::to_string(limits.max_file_bytes) + " bytes");
+  }
+  return parse_pose_csv(text, path, expected_cols, limits);
+}
+
+std::string format_pose_csv(const float* values, int rows, int cols) {
+  std::string out;
+  out.reserve(static_cast<size_t>(rows) * cols * 12);
+  char buf[32];
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      if (c) out.push_back(',');
+      const auto res = std::to_chars(buf, buf + sizeof buf, values[static_cast<size_t>(r) * cols + c]);
+      out.append(buf, res.ptr);
+    }
+    out.push_back('\n');
+  }
+  return out;
+}
+
+}  // namespace convmotion

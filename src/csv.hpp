@@ -1,0 +1,35 @@
+// Pose files: one frame per line, comma-separated numbers (the dataset files' format).
+// Parsing is strict: every field a finite float, every line the same width; errors name
+// file, line and column.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace convmotion {
+
+struct CsvLimits {
+  size_t max_file_bytes = size_t{256} << 20;  // 256 MiB
+  size_t max_line_bytes = size_t{1} << 20;    // 1 MiB
+};
+
+struct PoseTable {
+  int rows = 0, cols = 0;
+  std::vector<float> values;  // rows x cols, row-major
+  std::vector<int> line;      // 1-based line number of each row in the source
+};
+
+// `expected_cols` < 0 takes the width of the first data line. A first line made only of
+// non-numeric names is a header: it is skipped when it has the expected number of names.
+// Trailing empty lines are ignored; an empty line between frames is an error. CRLF, a UTF-8
+// byte-order mark and a missing final newline are accepted. Throws Error("file:line:col: ...").
+PoseTable parse_pose_csv(std::string_view text, const std::string& source, int expected_cols,
+                         const CsvLimits& limits = {});
+PoseTable read_pose_csv(const std::string& path, int expected_cols, const CsvLimits& limits = {});
+
+// Shortest decimal text that reads back as the same float, comma-separated, '\n' per row.
+std::string format_pose_csv(const float* values, int rows, int cols);
+
+}  // namespace convmotion

@@ -1,0 +1,314 @@
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "model_impl.hpp"
+#include "safetensors.hpp"
+
+namespace convmotion {
+namespace {
+
+using nlohmann::json;
+
+// Upper bounds on config values: far above any real model, low enough that every size
+// product below fits comfortably in 64 bits.
+constexpr int kMaxDim = 1 << 16;          // raw_dim, input_dim, channels, hidden sizes
+constexpr int kMaxFrames = 1 << 16;       // seed_length, window, long_frames
+constexpr int kMaxKernel = 64;            // kernel and stride extents
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw Error(path + ": " + what); }
+
+const json& require(const std::string& path, const json& cfg, const char* key) {
+  if (!cfg.contains(key)) fail(path, std::string("config is missing key '") + key + "'");
+  return cfg[key];
+}
+
+int require_int(const std::string& path, const json& cfg, const char* key, int lo, int hi) {
+  const json& v = require(path, cfg, key);
+  if (!v.is_number_integer()) fail(path, std::string("config.") + key + " must be an integer, got " + v.dump());
+  const int64_t x = v.get<int64_t>();
+  if (x < lo || x > hi)
+    fail(path, std::string("config.") + key + " = " + std::to_string(x) + " is out of range [" + std::to_string(lo) +
+                   ", " + std::to_string(hi) + "]");
+  return static_cast<int>(x);
+}
+
+std::vector<int> require_int_array(const std::string& path, const json& cfg, const char* key, size_t n, int lo,
+                                   int hi) {
+  const json& v = require(path, cfg, key);
+  if (!v.is_array() || v.size() != n)
+    fail(path, std::string("config.") + key + " must be an array of " + std::to_string(n) + " integers, got " +
+                   v.dump());
+  std::vector<int> out;
+  for (const json& e : v) {
+    if (!e.is_number_integer() || e.get<int64_t>() < lo || e.get<int64_t>() > hi)
+      fail(path, std::string("config.") + key + " entries must be integers in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "], got " + v.dump());
+    out.push_back(static_cast<int>(e.get<int64_t>()));
+  }
+  return out;
+}
+
+std::string require_string(const std::string& path, const json& cfg, const char* key) {
+  const json& v = require(path, cfg, key);
+  if (!v.is_string()) fail(path, std::string("config.") + key + " must be a string, got " + v.dump());
+  return v.get<std::string>();
+}
+
+Config parse_config(const std::string& path, const std::map<std::string, std::string>& metadata) {
+  auto fmt = metadata.find("format");
+  if (fmt == metadata.end()) fail(path, "__metadata__ has no 'format' (expected \"convmotion\")");
+  if (fmt->second != "convmotion") fail(path, "__metadata__.format is \"" + fmt->second + "\", expected \"convmotion\"");
+  auto ver = metadata.find("format_version");
+  if (ver == metadata.end()) fail(path, "__metadata__ has no 'format_version' (expected \"1\")");
+  if (ver->second != "1")
+    fail(path, "unknown format_version \"" + ver->second + "\" (this engine reads version \"1\")");
+  auto text = metadata.find("config");
+  if (text == metadata.end()) fail(path, "__metadata__ has no 'config'");
+  json j;
+  try {
+    j = json::parse(text->second);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    std::replace(what.begin(), what.end(), '\n', ' ');
+    fail(path, "__metadata__.config is not valid JSON: " + what);
+  }
+  if (!j.is_object()) fail(path, "__metadata__.config must be a JSON object");
+
+  Config c;
+  c.raw_dim = require_int(path, j, "raw_dim", 1, kMaxDim);
+  c.input_dim = require_int(path, j, "input_dim", 1, kMaxDim);
+  c.seed_length = require_int(path, j, "seed_length", 1, kMaxFrames);
+  c.long_frames = require_int(path, j, "long_frames", 1, kMaxFrames);
+  c.window = require_int(path, j, "window", 1, kMaxFrames);
+  c.channels = require_int_array(path, j, "channels", 3, 1, kMaxDim);
+  const std::vector<int> kernel = require_int_array(path, j, "kernel", 2, 1, kMaxKernel);
+  const std::vector<int> stride = require_int_array(path, j, "stride", 2, 1, kMaxKernel);
+  c.kernel_t = kernel[0];
+  c.kernel_d = kernel[1];
+  c.stride_t = stride[0];
+  c.stride_d = stride[1];
+  const std::string padding = require_string(path, j, "padding");
+  if (padding == "valid") {
+    c.padding = Padding::kValid;
+  } else if (padding == "same") {
+    c.padding = Padding::kSame;
+  } else {
+    fail(path, "config.padding is \"" + padding + "\", expected \"valid\" or \"same\"");
+  }
+  const json& slope = require(path, j, "leaky_slope");
+  if (!slope.is_number() || !std::isfinite(slope.get<double>()))
+    fail(path, "config.leaky_slope must be a finite number, got " + slope.dump());
+  c.leaky_slope = slope.get<float>();
+  c.hidden = require_int(path, j, "hidden", 1, kMaxDim);
+  c.decoder_hidden = require_int(path, j, "decoder_hidden", 1, kMaxDim);
+  const json& classes = require(path, j, "classes");
+  if (!classes.is_array()) fail(path, "config.classes must be an array of strings, got " + classes.dump());
+  for (const json& name : classes) {
+    if (!name.is_string()) fail(path, "config.classes must hold strings, got " + name.dump());
+    c.classes.push_back(name.get<std::string>());
+  }
+  if (c.classes.size() > static_cast<size_t>(kMaxDim)) fail(path, "config.classes has too many entries");
+  c.frame_ms = require_int(path, j, "frame_ms", 1, 1 << 20);
+  c.dataset = require_string(path, j, "dataset");
+
+  if (c.input_dim > c.raw_dim)
+    fail(path, "config.input_dim = " + std::to_string(c.input_dim) + " exceeds config.raw_dim = " +
+                   std::to_string(c.raw_dim));
+  if (c.window > c.seed_length)
+    fail(path, "config.window = " + std::to_string(c.window) + " exceeds config.seed_length = " +
+                   std::to_string(c.seed_length));
+  if (c.long_frames > c.seed_length)
+    fail(path, "config.long_frames = " + std::to_string(c.long_frames) + " exceeds config.seed_length = " +
+                   std::to_string(c.seed_length));
+  return c;
+}
+
+void expect_tensor(const SafetensorsFile& f, const std::string& name, const std::string& dtype,
+                   const std::vector<int64_t>& shape) {
+  const SafetensorsEntry& e = f.entry(name);
+  if (e.dtype != dtype) fail(f.path(), "tensor '" + name + "': dtype " + dtype + " expected, got " + e.dtype);
+  if (e.shape != shape)
+    fail(f.path(), "tensor '" + name + "': shape " + shape_string(shape) + " expected from the config, got " +
+                       shape_string(e.shape));
+}
+
+std::vector<float> finite_f32(const SafetensorsFile& f, const std::string& name) {
+  std::vector<float> v = f.f32(name);
+  for (size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      fail(f.path(), "tensor '" + name + "': element " + std::to_string(i) + " is not finite (" +
+                         std::to_string(v[i]) + ")");
+  return v;
+}
+
+// PyTorch linear [out, in] -> [in, out], with the input index optionally remapped.
+DenseLayer pack_dense(const std::vector<float>& w, const std::vector<float>& bias, int out, int in,
+                      int in_offset = 0, int in_count = -1) {
+  if (in_count < 0) in_count = in;
+  DenseLayer d;
+  d.in = in_count;
+  d.out = out;
+  d.weight.resize(static_cast<size_t>(in_count) * out);
+  for (int o = 0; o < out; ++o)
+    for (int i = 0; i < in_count; ++i)
+      d.weight[static_cast<size_t>(i) * out + o] = w[static_cast<size_t>(o) * in + in_offset + i];
+  d.bias = bias;
+  return d;
+}
+
+void load_encoder(const SafetensorsFile& f, const Config& cfg, const std::string& prefix, int fc_out,
+                  ConvEncoder* enc) {
+  for (int l = 0; l < 3; ++l) {
+    kernels::ConvShape& s = enc->conv[l];
+    const std::string name = prefix + ".conv" + std::to_string(l + 1) + ".weight";
+    expect_tensor(f, name, "F32", {s.out_c, s.in_c, s.kernel_t, s.kernel_w});
+  }
+  const kernels::ConvShape& last = enc->conv[2];
+  const int features = last.out_t * last.out_w * last.out_c;
+  expect_tensor(f, prefix + ".fc.weight", "F32", {fc_out, features});
+  expect_tensor(f, prefix + ".fc.bias", "F32", {fc_out});
+  (void)cfg;
+}
+
+void pack_encoder(const SafetensorsFile& f, const std::string& prefix, int fc_out, ConvEncoder* enc) {
+  for (int l = 0; l < 3; ++l) {
+    const kernels::ConvShape& s = enc->conv[l];
+    const std::vector<float> w = finite_f32(f, prefix + ".conv" + std::to_string(l + 1) + ".weight");
+    enc->conv_weight[l].resize(static_cast<size_t>(s.patch()) * s.out_c);
+    kernels::pack_conv_weight(s, w.data(), enc->conv_weight[l].data());
+  }
+  // fc rows: PyTorch flattens (c, t, w); the engine's activations are (t, w, c).
+  const kernels::ConvShape& s = enc->conv[2];
+  const int features = s.out_t * s.out_w * s.out_c;
+  const std::vector<float> w = finite_f32(f, prefix + ".fc.weight");
+  enc->fc.in = features;
+  enc->fc.out = fc_out;
+  enc->fc.weight.resize(static_cast<size_t>(features) * fc_out);
+  for (int c = 0; c < s.out_c; ++c)
+    for (int t = 0; t < s.out_t; ++t)
+      for (int x = 0; x < s.out_w; ++x) {
+        const size_t torch_in = (static_cast<size_t>(c) * s.out_t + t) * s.out_w + x;
+        const size_t engine_in = (static_cast<size_t>(t) * s.out_w + x) * s.out_c + c;
+        for (int o = 0; o < fc_out; ++o)
+          enc->fc.weight[engine_in * fc_out + o] = w[static_cast<size_t>(o) * features + torch_in];
+      }
+  enc->fc.bias = finite_f32(f, prefix + ".fc.bias");
+}
+
+int64_t encoder_macs(const ConvEncoder& e) {
+  int64_t macs = 0;
+  for (const auto& s : e.conv) macs += static_cast<int64_t>(s.positions()) * s.patch() * s.out_c;
+  return macs + static_cast<int64_t>(e.fc.in) * e.fc.out;
+}
+
+}  // namespace
+
+ConvEncoder make_encoder_geometry(const std::string& path, const Config& cfg, const char* name, int frames) {
+  ConvEncoder enc;
+  enc.frames = frames;
+  const bool same = cfg.padding == Padding::kSame;
+  int t = frames, w = cfg.input_dim, c = 1;
+  for (int l = 0; l < 3; ++l) {
+    kernels::ConvShape& s = enc.conv[l];
+    s.in_t = t;
+    s.in_w = w;
+    s.in_c = c;
+    s.out_c = cfg.channels[l];
+    s.kernel_t = cfg.kernel_t;
+    s.kernel_w = cfg.kernel_d;
+    s.stride_t = cfg.stride_t;
+    s.stride_w = cfg.stride_d;
+    if (!kernels::conv_axis(t, s.kernel_t, s.stride_t, same, &s.out_t, &s.pad_t))
+      fail(path, std::string("config: the ") + name + "-term encoder's input of " + std::to_string(frames) +
+                     " frames is too short: conv" + std::to_string(l + 1) + " gets " + std::to_string(t) +
+                     " rows, fewer than the kernel's " + std::to_string(s.kernel_t) + " with " +
+                     (same ? "same" : "valid") + " padding");
+    if (!kernels::conv_axis(w, s.kernel_w, s.stride_w, same, &s.out_w, &s.pad_w))
+      fail(path, std::string("config: input_dim = ") + std::to_string(cfg.input_dim) + " is too small for the " +
+                     name + "-term encoder: conv" + std::to_string(l + 1) + " gets " + std::to_string(w) +
+                     " columns, fewer than the kernel's " + std::to_string(s.kernel_w) + " with " +
+                     (same ? "same" : "valid") + " padding");
+    t = s.out_t;
+    w = s.out_w;
+    c = s.out_c;
+  }
+  return enc;
+}
+
+Model::Model(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Model::~Model() = default;
+
+const Config& Model::config() const { return impl_->config; }
+const std::vector<TensorInfo>& Model::tensors() const { return impl_->tensors; }
+int64_t Model::parameter_count() const { return impl_->parameter_count; }
+
+int64_t Model::multiply_adds(int horizon) const {
+  const Impl& m = *impl_;
+  const int64_t decoder = static_cast<int64_t>(m.decoder_fc1_long.in) * m.decoder_fc1_long.out +
+                          static_cast<int64_t>(m.decoder_fc1_short.in) * m.decoder_fc1_short.out +
+                          static_cast<int64_t>(m.decoder_fc2.in) * m.decoder_fc2.out;
+  return encoder_macs(m.long_encoder) + horizon * (encoder_macs(m.short_encoder) + decoder);
+}
+
+std::shared_ptr<const Model> Model::load(const std::string& path) {
+  const SafetensorsFile f = SafetensorsFile::read(path);
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  Config& cfg = impl->config;
+  cfg = parse_config(path, f.metadata());
+  const int n_classes = static_cast<int>(cfg.classes.size());
+
+  // 1. Geometry and every tensor's dtype and shape, before reading any data.
+  impl->long_encoder = make_encoder_geometry(path, cfg, "long", cfg.long_frames);
+  impl->short_encoder = make_encoder_geometry(path, cfg, "short", cfg.window);
+  load_encoder(f, cfg, "long", cfg.hidden + n_classes, &impl->long_encoder);
+  load_encoder(f, cfg, "short", cfg.hidden, &impl->short_encoder);
+  expect_tensor(f, "decoder.fc1.weight", "F32", {cfg.decoder_hidden, 2 * cfg.hidden});
+  expect_tensor(f, "decoder.fc1.bias", "F32", {cfg.decoder_hidden});
+  expect_tensor(f, "decoder.fc2.weight", "F32", {cfg.input_dim, cfg.decoder_hidden});
+  expect_tensor(f, "decoder.fc2.bias", "F32", {cfg.input_dim});
+  expect_tensor(f, "norm.mean", "F32", {cfg.raw_dim});
+  expect_tensor(f, "norm.std", "F32", {cfg.raw_dim});
+  expect_tensor(f, "norm.dims_to_use", "I64", {cfg.input_dim});
+
+  for (const auto& [name, e] : f.entries()) {
+    TensorInfo info{name, e.dtype, e.shape, static_cast<int64_t>(e.end - e.begin)};
+    if (name.rfind("long.", 0) == 0 || name.rfind("short.", 0) == 0 || name.rfind("decoder.", 0) == 0)
+      impl->parameter_count += e.elements();
+    impl->tensors.push_back(std::move(info));
+  }
+
+  // 2. Data: finite values, then pack.
+  pack_encoder(f, "long", cfg.hidden + n_classes, &impl->long_encoder);
+  pack_encoder(f, "short", cfg.hidden, &impl->short_encoder);
+  const std::vector<float> fc1_w = finite_f32(f, "decoder.fc1.weight");
+  const std::vector<float> fc1_b = finite_f32(f, "decoder.fc1.bias");
+  impl->decoder_fc1_long = pack_dense(fc1_w, fc1_b, cfg.decoder_hidden, 2 * cfg.hidden, 0, cfg.hidden);
+  impl->decoder_fc1_short = pack_dense(fc1_w, {}, cfg.decoder_hidden, 2 * cfg.hidden, cfg.hidden, cfg.hidden);
+  impl->decoder_fc2 =
+      pack_dense(finite_f32(f, "decoder.fc2.weight"), finite_f32(f, "decoder.fc2.bias"), cfg.input_dim,
+                 cfg.decoder_hidden);
+
+  Normalizer& norm = impl->norm;
+  norm.mean = finite_f32(f, "norm.mean");
+  norm.std = finite_f32(f, "norm.std");
+  const std::vector<int64_t> dims = f.i64("norm.dims_to_use");
+  for (size_t i = 0; i < dims.size(); ++i) {
+    if (dims[i] < 0 || dims[i] >= cfg.raw_dim)
+      fail(path, "tensor 'norm.dims_to_use': element " + std::to_string(i) + " = " + std::to_string(dims[i]) +
+                     " is outside [0, raw_dim = " + std::to_string(cfg.raw_dim) + ")");
+    if (i > 0 && dims[i] <= dims[i - 1])
+      fail(path, "tensor 'norm.dims_to_use': must be strictly increasing, element " + std::to_string(i) + " = " +
+                     std::to_string(dims[i]) + " follows " + std::to_string(dims[i - 1]));
+    const float s = norm.std[static_cast<size_t>(dims[i])];
+    if (!(s > 0.f))
+      fail(path, "tensor 'norm.std': element " + std::to_string(dims[i]) + " (a used dim) must be positive, got " +
+                     std::to_string(s));
+    norm.dims.push_back(static_cast<int>(dims[i]));
+  }
+  return std::make_shared<const Model>(std::move(impl));
+}
+
+}  // namespace convmotion

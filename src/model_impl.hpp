@@ -1,0 +1,55 @@
+// The loaded model: configuration plus weights packed once into the layouts the kernels
+// read. Immutable after Model::load, so it may be shared between threads.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "convmotion/convmotion.hpp"
+#include "kernels/kernels.hpp"
+
+namespace convmotion {
+
+// A fully connected layer packed for y[N x out] = x[N x in] * weight[in x out] + bias.
+struct DenseLayer {
+  int in = 0, out = 0;
+  std::vector<float> weight;  // in x out, row-major
+  std::vector<float> bias;    // out, empty when the layer has none
+};
+
+// A convolutional encoding module (CEM): three strided convolutions with leaky ReLU, then
+// a fully connected layer whose input rows were permuted at load time from PyTorch's
+// (channel, time, dim) flatten order to the engine's (time, dim, channel) layout.
+struct ConvEncoder {
+  int frames = 0;
+  std::array<kernels::ConvShape, 3> conv;
+  std::array<std::vector<float>, 3> conv_weight;  // packed: patch() x out_c
+  DenseLayer fc;
+};
+
+struct Normalizer {
+  std::vector<float> mean, std;  // raw_dim
+  std::vector<int> dims;         // input_dim indices into the raw vector, increasing
+};
+
+struct Model::Impl {
+  std::string path;
+  Config config;
+  std::vector<TensorInfo> tensors;
+  int64_t parameter_count = 0;
+
+  ConvEncoder long_encoder;   // over seed frames [0, long_frames): z_long and class logits
+  ConvEncoder short_encoder;  // over the sliding window of `window` frames: z_short
+  // Decoder fc1 split by input half: fc1(concat(z_long, z_short)) =
+  // z_long * decoder_fc1_long + decoder_fc1.bias + z_short * decoder_fc1_short.
+  DenseLayer decoder_fc1_long;   // hidden x decoder_hidden, with fc1's bias
+  DenseLayer decoder_fc1_short;  // hidden x decoder_hidden, no bias
+  DenseLayer decoder_fc2;        // decoder_hidden x input_dim
+  Normalizer norm;
+};
+
+// Builds the three conv shapes of an encoder over `frames` x input_dim; throws Error naming
+// the encoder and layer when a window is too short for the padding mode.
+ConvEncoder make_encoder_geometry(const std::string& path, const Config& cfg, const char* name, int frames);
+
+}  // namespace convmotion

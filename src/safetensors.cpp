@@ -1,0 +1,187 @@
+#include "safetensors.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "convmotion/convmotion.hpp"
+
+namespace convmotion {
+namespace {
+
+static_assert(sizeof(float) == 4, "float must be IEEE binary32");
+
+bool host_is_little_endian() {
+  const uint32_t one = 1;
+  unsigned char first = 0;
+  std::memcpy(&first, &one, 1);
+  return first == 1;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw Error(path + ": " + what);
+}
+
+// a * b, false on overflow of int64.
+bool checked_mul(int64_t a, int64_t b, int64_t* out) {
+  if (a != 0 && b > std::numeric_limits<int64_t>::max() / a) return false;
+  *out = a * b;
+  return true;
+}
+
+uint64_t json_u64(const std::string& path, const std::string& where, const nlohmann::json& v) {
+  if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<int64_t>() >= 0))
+    fail(path, where + " must be a non-negative integer, got " + v.dump());
+  return v.get<uint64_t>();
+}
+
+}  // namespace
+
+int64_t SafetensorsEntry::elements() const {
+  int64_t n = 1;
+  for (int64_t d : shape) n *= d;  // overflow excluded when the entry was parsed
+  return n;
+}
+
+int dtype_size(const std::string& dtype) {
+  static const std::map<std::string, int> sizes = {
+      {"BOOL", 1}, {"U8", 1}, {"I8", 1},  {"F8_E4M3", 1}, {"F8_E5M2", 1}, {"I16", 2},
+      {"U16", 2},  {"F16", 2}, {"BF16", 2}, {"I32", 4},   {"U32", 4},     {"F32", 4},
+      {"I64", 8},  {"U64", 8}, {"F64", 8}};
+  auto it = sizes.find(dtype);
+  return it == sizes.end() ? 0 : it->second;
+}
+
+std::string shape_string(const std::vector<int64_t>& shape) {
+  std::string s = "[";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+SafetensorsFile SafetensorsFile::read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) fail(path, std::string("cannot open: ") + std::strerror(errno));
+  const std::streamoff size = in.tellg();
+  if (size < 0) fail(path, "cannot determine the file size");
+  // Check the declared header size against the real file size before reading it all, so a
+  // hostile header cannot make us allocate more than the file holds.
+  std::vector<char> bytes(static_cast<size_t>(size));
+  in.seekg(0);
+  if (size > 0 && !in.read(bytes.data(), size)) fail(path, "read error");
+  return parse(path, std::move(bytes));
+}
+
+SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char> bytes) {
+  if (!host_is_little_endian()) fail(path, "big-endian hosts are not supported");
+  SafetensorsFile f;
+  f.path_ = path;
+  const uint64_t file_size = bytes.size();
+  if (file_size == 0) fail(path, "file is empty (expected a safetensors file)");
+  if (file_size < 8)
+    fail(path, "file is truncated: " + std::to_string(file_size) +
+                   " bytes, shorter than the 8-byte header length");
+  uint64_t header_size = 0;
+  std::memcpy(&header_size, bytes.data(), 8);
+  if (header_size > file_size - 8)
+    fail(path, "header length " + std::to_string(header_size) + " runs past the end of the file (" +
+                   std::to_string(file_size - 8) + " bytes follow the length field)");
+  if (header_size > kMaxHeaderBytes)
+    fail(path, "header length " + std::to_string(header_size) + " exceeds the limit of " +
+                   std::to_string(kMaxHeaderBytes) + " bytes");
+  if (header_size < 2) fail(path, "header is empty (expected a JSON object)");
+  f.data_start_ = 8 + header_size;
+  const uint64_t data_size = file_size - f.data_start_;
+
+  nlohmann::json header;
+  try {
+    header = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(header_size));
+  } catch (const nlohmann::json::parse_error& e) {
+    std::string what = e.what();
+    // nlohmann's text already names the byte; keep it on one line.
+    std::replace(what.begin(), what.end(), '\n', ' ');
+    fail(path, "header is not valid JSON: " + what);
+  }
+  if (!header.is_object()) fail(path, "header must be a JSON object, got " + std::string(header.type_name()));
+
+  for (auto it = header.begin(); it != header.end(); ++it) {
+    const std::string& name = it.key();
+    const nlohmann::json& v = it.value();
+    if (name == "__metadata__") {
+      if (!v.is_object()) fail(path, "__metadata__ must be an object of strings");
+      for (auto m = v.begin(); m != v.end(); ++m) {
+        if (!m.value().is_string()) fail(path, "__metadata__." + m.key() + " must be a string, got " + m.value().dump());
+        f.metadata_[m.key()] = m.value().get<std::string>();
+      }
+      continue;
+    }
+    const std::string where = "tensor '" + name + "'";
+    if (!v.is_object()) fail(path, where + ": entry must be an object");
+    if (!v.contains("dtype") || !v["dtype"].is_string()) fail(path, where + ": missing string 'dtype'");
+    if (!v.contains("shape") || !v["shape"].is_array()) fail(path, where + ": missing array 'shape'");
+    if (!v.contains("data_offsets") || !v["data_offsets"].is_array() || v["data_offsets"].size() != 2)
+      fail(path, where + ": 'data_offsets' must be an array [begin, end]");
+    SafetensorsEntry e;
+    e.dtype = v["dtype"].get<std::string>();
+    const int esize = dtype_size(e.dtype);
+    if (esize == 0) fail(path, where + ": unknown dtype '" + e.dtype + "'");
+    int64_t bytes_needed = esize;
+    for (const auto& d : v["shape"]) {
+      const uint64_t dim = json_u64(path, where + " shape entry", d);
+      if (dim > static_cast<uint64_t>(std::numeric_limits<int64_t>::max()) ||
+          !checked_mul(bytes_needed, static_cast<int64_t>(dim), &bytes_needed))
+        fail(path, where + ": shape " + v["shape"].dump() + " overflows");
+      e.shape.push_back(static_cast<int64_t>(dim));
+    }
+    e.begin = json_u64(path, where + " data_offsets[0]", v["data_offsets"][0]);
+    e.end = json_u64(path, where + " data_offsets[1]", v["data_offsets"][1]);
+    if (e.begin > e.end)
+      fail(path, where + ": data_offsets [" + std::to_string(e.begin) + ", " + std::to_string(e.end) +
+                     "] end before they begin");
+    if (e.end > data_size)
+      fail(path, where + ": data_offsets [" + std::to_string(e.begin) + ", " + std::to_string(e.end) +
+                     "] out of range (data area is " + std::to_string(data_size) + " bytes)");
+    if (e.end - e.begin != static_cast<uint64_t>(bytes_needed))
+      fail(path, where + ": data_offsets span " + std::to_string(e.end - e.begin) + " bytes but " + e.dtype +
+                     " " + shape_string(e.shape) + " needs " + std::to_string(bytes_needed));
+    f.entries_[name] = std::move(e);
+  }
+
+  // Tensors may not share bytes.
+  std::vector<std::pair<const std::string*, const SafetensorsEntry*>> by_offset;
+  for (const auto& [name, e] : f.entries_)
+    if (e.end > e.begin) by_offset.emplace_back(&name, &e);
+  std::sort(by_offset.begin(), by_offset.end(),
+            [](const auto& a, const auto& b) { return a.second->begin < b.second->begin; });
+  for (size_t i = 1; i < by_offset.size(); ++i)
+    if (by_offset[i].second->begin < by_offset[i - 1].second->end)
+      fail(path, "tensors '" + *by_offset[i - 1].first + "' and '" + *by_offset[i].first + "' overlap in the data area");
+
+  f.bytes_ = std::move(bytes);
+  return f;
+}
+
+const SafetensorsEntry& SafetensorsFile::entry(const std::string& name) const {
+  auto it = entries_.find(name);
+  if (it == entries_.end()) fail(path_, "missing tensor '" + name + "'");
+  return it->second;
+}
+
+std::vector<float> SafetensorsFile::f32(const std::string& name) const {
+  const SafetensorsEntry& e = entry(name);
+  if (e.dtype != "F32") fail(path_, "tensor '" + name + "': dtype F32 expected, got " + e.dtype);
+  std::vector<float> out(static_cast<size_t>(e.elements()));
+  if (!out.empty()) std::memcpy(out.data(), bytes_.data() + data_start_ + e.begin, out.size() * sizeof(float));
+  return out;
+}
+
+std::vector<int64_t> SafetensorsFile::i64(const std::string& name) const {
+  const SafetensorsEntry& e = entry(name);
+  if (e.dtype != "I64") fail(path_, "tensor '" + name + "': dtype I64 expected, got " + e.dtype);
+  std::vector<int64_t> out(static_cast<size_t>(e.elements()));
+  if (!out.empty()) std::memcpy(out.data(), bytes_.data() + data_start_ + e.begin, out.size() * sizeof(int64_t));
+  return out;
+}
+
+}  // namespace convmotion

@@ -1,0 +1,100 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "kernels/kernels.hpp"
+#include "testing.hpp"
+
+namespace convmotion {
+namespace {
+
+using kernels::ConvShape;
+
+ConvShape make_shape(int t, int w, int c_in, int c_out, int kt, int kw, int st, int sw, bool same) {
+  ConvShape s;
+  s.in_t = t;
+  s.in_w = w;
+  s.in_c = c_in;
+  s.out_c = c_out;
+  s.kernel_t = kt;
+  s.kernel_w = kw;
+  s.stride_t = st;
+  s.stride_w = sw;
+  EXPECT_TRUE(kernels::conv_axis(t, kt, st, same, &s.out_t, &s.pad_t));
+  EXPECT_TRUE(kernels::conv_axis(w, kw, sw, same, &s.out_w, &s.pad_w));
+  return s;
+}
+
+// im2col + GEMM + leaky ReLU against the direct convolution.
+void expect_matches_naive(const ConvShape& s, uint32_t seed) {
+  const auto in = testing::random_floats(static_cast<size_t>(s.in_t) * s.in_w * s.in_c, seed);
+  const auto w = testing::random_floats(static_cast<size_t>(s.out_c) * s.in_c * s.kernel_t * s.kernel_w, seed + 1);
+  std::vector<float> packed(static_cast<size_t>(s.patch()) * s.out_c);
+  kernels::pack_conv_weight(s, w.data(), packed.data());
+  std::vector<float> col(static_cast<size_t>(s.positions()) * s.patch());
+  kernels::im2col(s, in.data(), 0, s.out_t, col.data());
+  std::vector<float> fast(static_cast<size_t>(s.positions()) * s.out_c);
+  kernels::gemm(s.positions(), s.out_c, s.patch(), col.data(), packed.data(), fast.data());
+  kernels::bias_leaky_relu(fast.data(), s.positions(), s.out_c, nullptr, 0.2f);
+
+  std::vector<float> naive(fast.size());
+  kernels::conv2d_naive(s, in.data(), w.data(), naive.data());
+  for (float& v : naive) v = v > 0.f ? v : 0.2f * v;
+  double worst = 0.0;
+  for (size_t i = 0; i < fast.size(); ++i) worst = std::max(worst, std::abs(double(fast[i]) - naive[i]));
+  EXPECT_LT(worst, 1e-5 * std::sqrt(double(s.patch()))) << "in " << s.in_t << "x" << s.in_w << "x" << s.in_c;
+}
+
+TEST(Convolution, Im2colGemmMatchesNaiveValidPadding) {
+  expect_matches_naive(make_shape(20, 70, 1, 64, 2, 7, 2, 2, false), 1);   // CMU short conv1
+  expect_matches_naive(make_shape(10, 32, 64, 128, 2, 7, 2, 2, false), 2);  // CMU short conv2
+  expect_matches_naive(make_shape(49, 70, 1, 5, 2, 7, 2, 2, false), 3);
+  expect_matches_naive(make_shape(13, 47, 3, 7, 2, 7, 2, 2, false), 4);    // odd sizes
+  expect_matches_naive(make_shape(9, 11, 5, 3, 3, 5, 3, 2, false), 5);     // other kernel / stride
+}
+
+TEST(Convolution, Im2colGemmMatchesNaiveSamePadding) {
+  expect_matches_naive(make_shape(20, 54, 1, 64, 2, 7, 2, 2, true), 6);    // H3.6M short conv1
+  expect_matches_naive(make_shape(25, 27, 64, 128, 2, 7, 2, 2, true), 7);  // H3.6M long conv2
+  expect_matches_naive(make_shape(11, 13, 3, 5, 2, 7, 2, 2, true), 8);     // odd sizes
+  expect_matches_naive(make_shape(1, 1, 2, 3, 2, 7, 2, 2, true), 9);       // a single frame and dim
+  expect_matches_naive(make_shape(7, 5, 2, 4, 3, 4, 2, 3, true), 10);      // pad on both sides
+}
+
+TEST(Convolution, SamePaddingFollowsTensorFlow) {
+  int out = 0, pad = 0;
+  ASSERT_TRUE(kernels::conv_axis(54, 7, 2, true, &out, &pad));
+  EXPECT_EQ(out, 27);
+  EXPECT_EQ(pad, 2);  // total 6: 3 before? no: (27-1)*2+7-54 = 5 -> 2 before, 3 after
+  ASSERT_TRUE(kernels::conv_axis(49, 2, 2, true, &out, &pad));
+  EXPECT_EQ(out, 25);
+  EXPECT_EQ(pad, 0);  // total 1: the extra row goes after
+  ASSERT_TRUE(kernels::conv_axis(70, 7, 2, false, &out, &pad));
+  EXPECT_EQ(out, 32);
+  EXPECT_FALSE(kernels::conv_axis(6, 7, 2, false, &out, &pad));
+}
+
+TEST(Convolution, Im2colOfARowRangeEqualsThoseRowsOfTheWhole) {
+  const ConvShape s = make_shape(21, 19, 3, 2, 2, 7, 2, 2, true);
+  const auto in = testing::random_floats(static_cast<size_t>(s.in_t) * s.in_w * s.in_c, 11);
+  std::vector<float> all(static_cast<size_t>(s.positions()) * s.patch());
+  kernels::im2col(s, in.data(), 0, s.out_t, all.data());
+  const int begin = 3, end = s.out_t;  // includes the padded last row
+  std::vector<float> part(static_cast<size_t>(end - begin) * s.out_w * s.patch());
+  kernels::im2col(s, in.data(), begin, end, part.data());
+  for (size_t i = 0; i < part.size(); ++i)
+    ASSERT_EQ(part[i], all[static_cast<size_t>(begin) * s.out_w * s.patch() + i]) << i;
+}
+
+TEST(Activation, BiasLeakyReluAppliesSlopeToNegativesOnly) {
+  std::vector<float> y = {1.f, -1.f, 0.5f, -2.f};
+  const float bias[2] = {0.5f, 1.f};
+  kernels::bias_leaky_relu(y.data(), 2, 2, bias, 0.2f);
+  EXPECT_FLOAT_EQ(y[0], 1.5f);
+  EXPECT_FLOAT_EQ(y[1], 0.f);
+  EXPECT_FLOAT_EQ(y[2], 1.f);
+  EXPECT_FLOAT_EQ(y[3], -0.2f);
+}
+
+}  // namespace
+}  // namespace convmotion

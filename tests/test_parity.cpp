@@ -1,0 +1,146 @@
+// C++ forecasts against the PyTorch reference's (tools/make_fixtures.py, float64).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "convmotion/convmotion.hpp"
+#include "safetensors.hpp"
+#include "testing.hpp"
+
+namespace convmotion {
+namespace {
+
+const char* const kFixtures[] = {"valid_d45", "same_d24", "same_odd", "valid_odd"};
+
+struct Fixture {
+  std::shared_ptr<const Model> model;
+  std::vector<float> seeds, forecast, logits;
+  int cases = 0, horizon = 0;
+};
+
+Fixture load_fixture(const std::string& name) {
+  const std::string dir = CONVMOTION_FIXTURES_DIR;
+  Fixture f;
+  f.model = Model::load(dir + "/" + name + ".safetensors");
+  const SafetensorsFile cases = SafetensorsFile::read(dir + "/" + name + ".cases.safetensors");
+  f.seeds = cases.f32("seeds");
+  f.forecast = cases.f32("forecast");
+  f.cases = static_cast<int>(cases.entry("seeds").shape[0]);
+  f.horizon = static_cast<int>(cases.entry("forecast").shape[1]);
+  if (cases.entries().count("logits")) f.logits = cases.f32("logits");
+  return f;
+}
+
+// Largest |a - b| / max(1, |b|) over the first `frames` frames of every case.
+double worst_relative_error(const Fixture& f, const std::vector<float>& got, int horizon, int frames) {
+  const int raw = f.model->config().raw_dim;
+  double worst = 0.0;
+  for (int c = 0; c < f.cases; ++c)
+    for (int t = 0; t < frames; ++t)
+      for (int d = 0; d < raw; ++d) {
+        const double want = f.forecast[(static_cast<size_t>(c) * f.horizon + t) * raw + d];
+        const double have = got[(static_cast<size_t>(c) * horizon + t) * raw + d];
+        worst = std::max(worst, std::abs(have - want) / std::max(1.0, std::abs(want)));
+      }
+  return worst;
+}
+
+class Parity : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(Parity, ForecastMatchesReferenceAtEveryHorizonUpTo60) {
+  const Fixture f = load_fixture(GetParam());
+  Forecaster forecaster(f.model, f.cases);
+  double worst = 0.0;
+  for (int h = 1; h <= f.horizon; ++h) {
+    const std::vector<float> got = forecaster.forecast(f.seeds, f.cases, h);
+    const double err = worst_relative_error(f, got, h, h);
+    worst = std::max(worst, err);
+    ASSERT_LT(err, 1e-5) << GetParam() << " horizon " << h;
+  }
+  std::printf("[ parity ] %s: worst relative error over H = 1..%d: %.3g\n", GetParam(), f.horizon, worst);
+}
+
+TEST_P(Parity, BatchGivesExactlyTheResultsOfSingleCalls) {
+  const Fixture f = load_fixture(GetParam());
+  const Config& cfg = f.model->config();
+  const size_t seed_floats = static_cast<size_t>(cfg.seed_length) * cfg.raw_dim;
+  const size_t out_floats = static_cast<size_t>(f.horizon) * cfg.raw_dim;
+  Forecaster batched(f.model, f.cases);
+  const std::vector<float> all = batched.forecast(f.seeds, f.cases, f.horizon);
+  Forecaster single(f.model, 1);
+  for (int c = 0; c < f.cases; ++c) {
+    std::vector<float> one(out_floats);
+    single.forecast(f.seeds.data() + c * seed_floats, 1, f.horizon, one.data());
+    for (size_t i = 0; i < out_floats; ++i) ASSERT_EQ(one[i], all[c * out_floats + i]) << "case " << c << " at " << i;
+  }
+  // A batch larger than the forecaster's max_batch runs in chunks with the same result.
+  const std::vector<float> chunked = single.forecast(f.seeds, f.cases, f.horizon);
+  EXPECT_EQ(chunked, all);
+}
+
+TEST_P(Parity, ClassProbabilitiesAreTheSoftmaxOfReferenceLogits) {
+  const Fixture f = load_fixture(GetParam());
+  const size_t k = f.model->config().classes.size();
+  Forecaster forecaster(f.model, f.cases);
+  if (k == 0) {
+    std::vector<float> p(1);
+    EXPECT_THROW(forecaster.classify(f.seeds.data(), f.cases, p.data()), Error);
+    return;
+  }
+  ASSERT_EQ(f.logits.size(), f.cases * k);
+  std::vector<float> p(f.cases * k);
+  forecaster.classify(f.seeds.data(), f.cases, p.data());
+  for (int c = 0; c < f.cases; ++c) {
+    double top = -1e30, sum = 0.0;
+    for (size_t i = 0; i < k; ++i) top = std::max(top, double(f.logits[c * k + i]));
+    for (size_t i = 0; i < k; ++i) sum += std::exp(f.logits[c * k + i] - top);
+    for (size_t i = 0; i < k; ++i) EXPECT_NEAR(p[c * k + i], std::exp(f.logits[c * k + i] - top) / sum, 1e-6);
+  }
+}
+
+TEST_P(Parity, UnusedDimsOfTheForecastEqualTheMean) {
+  const Fixture f = load_fixture(GetParam());
+  Forecaster forecaster(f.model, f.cases);
+  const std::vector<float> got = forecaster.forecast(f.seeds, f.cases, 5);
+  // The reference writes the mean there too; the fixture forecast is the witness.
+  const int raw = f.model->config().raw_dim;
+  for (int c = 0; c < f.cases; ++c)
+    for (int t = 0; t < 5; ++t)
+      for (int d = 0; d < raw; ++d) {
+        const float want = f.forecast[(static_cast<size_t>(c) * f.horizon + t) * raw + d];
+        const float have = got[(static_cast<size_t>(c) * 5 + t) * raw + d];
+        EXPECT_NEAR(have, want, 1e-4f * std::max(1.f, std::abs(want)));
+      }
+}
+
+INSTANTIATE_TEST_SUITE_P(Fixtures, Parity, ::testing::ValuesIn(kFixtures));
+
+TEST(Model, ParameterCountAndCostComeFromTheConfig) {
+  const Fixture f = load_fixture("valid_d45");
+  int64_t params = 0;
+  for (const auto& t : f.model->tensors())
+    if (t.name.rfind("norm.", 0) != 0) {
+      int64_t n = 1;
+      for (int64_t d : t.shape) n *= d;
+      params += n;
+    }
+  EXPECT_EQ(f.model->parameter_count(), params);
+  EXPECT_GT(f.model->multiply_adds(25), f.model->multiply_adds(1));
+  // The long-term encoder runs once: cost is affine in the horizon.
+  EXPECT_EQ(f.model->multiply_adds(3) - f.model->multiply_adds(2), f.model->multiply_adds(2) - f.model->multiply_adds(1));
+}
+
+TEST(Forecaster, RejectsBadArguments) {
+  const Fixture f = load_fixture("same_odd");
+  Forecaster forecaster(f.model);
+  std::vector<float> out(1000);
+  EXPECT_THROW(forecaster.forecast(f.seeds.data(), 1, 0, out.data()), Error);
+  EXPECT_THROW(forecaster.forecast(f.seeds.data(), 0, 5, out.data()), Error);
+  EXPECT_THROW(forecaster.forecast(std::vector<float>(7), 1, 5), Error);
+  EXPECT_THROW(Forecaster(f.model, 0), Error);
+  EXPECT_THROW(Forecaster(nullptr), Error);
+}
+
+}  // namespace
+}  // namespace convmotion
