@@ -28,6 +28,7 @@ add_library(convmotion STATIC
   src/safetensors.cpp
   src/model.cpp
   src/forecaster.cpp
+  src/streaming.cpp
   src/csv.cpp
   src/kernels/im2col.cpp
   src/kernels/gemm.cpp

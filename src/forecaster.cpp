@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <thread>
 
 #include "model_impl.hpp"
 
@@ -18,6 +19,7 @@ using kernels::ConvShape;
 
 struct Forecaster::Scratch {
   int max_batch = 0;
+  int threads = 1;
   std::vector<float> seed;    // max_batch x seed_length x D, normalized
   std::vector<float> window;  // max_batch x window x D, normalized
   std::vector<float> col;     // im2col patches of the largest layer
@@ -72,15 +74,17 @@ void run_encoder(const ConvEncoder& enc, float slope, const float* x, size_t x_s
 
 }  // namespace
 
-Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch) : model_(std::move(model)) {
+Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int threads) : model_(std::move(model)) {
   if (!model_) throw Error("Forecaster: model is null");
   if (max_batch < 1) throw Error("Forecaster: max_batch must be >= 1, got " + std::to_string(max_batch));
+  if (threads < 0) throw Error("Forecaster: threads must be >= 0 (0: one per hardware thread), got " + std::to_string(threads));
   const Model::Impl& m = model_->impl();
   const Config& c = m.config;
   const size_t b = static_cast<size_t>(max_batch);
   scratch_ = std::make_unique<Scratch>();
   Scratch& s = *scratch_;
   s.max_batch = max_batch;
+  s.threads = threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads;
   s.seed.resize(b * c.seed_length * c.input_dim);
   s.window.resize(b * c.window * c.input_dim);
   s.col.resize(b * std::max(largest_col(m.long_encoder), largest_col(m.short_encoder)));
@@ -99,6 +103,7 @@ Forecaster::Forecaster(Forecaster&&) noexcept = default;
 Forecaster& Forecaster::operator=(Forecaster&&) noexcept = default;
 
 int Forecaster::max_batch() const { return scratch_->max_batch; }
+int Forecaster::threads() const { return scratch_->threads; }
 size_t Forecaster::scratch_bytes() const { return scratch_->bytes(); }
 
 namespace {

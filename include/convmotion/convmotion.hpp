@@ -80,11 +80,14 @@ class Model {
   std::unique_ptr<const Impl> impl_;
 };
 
-// Runs forecasts for one thread. All scratch memory is allocated by the constructor for up
-// to `max_batch` sequences; forecast() allocates nothing (larger batches run in chunks).
+// Runs forecasts. All scratch memory is allocated by the constructor for up to `max_batch`
+// sequences; forecast() allocates nothing (larger batches run in chunks of max_batch).
+// A batch is split over `threads` worker threads owned by this object (0: one per hardware
+// thread); results do not depend on the thread count. Not safe to call from two threads at
+// once: give each thread its own Forecaster over the shared Model.
 class Forecaster {
  public:
-  explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1);
+  explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1, int threads = 0);
   ~Forecaster();
   Forecaster(Forecaster&&) noexcept;
   Forecaster& operator=(Forecaster&&) noexcept;
@@ -101,12 +104,40 @@ class Forecaster {
 
   const Model& model() const { return *model_; }
   int max_batch() const;
+  int threads() const;
   size_t scratch_bytes() const;  // memory this object owns, for sizing budgets
 
  private:
   struct Scratch;
   std::shared_ptr<const Model> model_;
   std::unique_ptr<Scratch> scratch_;
+};
+
+// Frames arrive one at a time (a control loop at 1000 / frame_ms Hz); forecast() may be
+// called whenever at least seed_length frames have been pushed and forecasts from the last
+// seed_length frames. Work already done for earlier frames is reused, so a tick costs only
+// what the new frame adds. The result equals Forecaster::forecast over the same frames.
+class StreamingForecaster {
+ public:
+  explicit StreamingForecaster(std::shared_ptr<const Model> model);
+  ~StreamingForecaster();
+  StreamingForecaster(StreamingForecaster&&) noexcept;
+  StreamingForecaster& operator=(StreamingForecaster&&) noexcept;
+
+  void push(const float* raw_frame);  // raw_dim floats; throws Error on a non-finite value
+  void reset();                       // forget every frame pushed
+  bool ready() const;                 // at least seed_length frames pushed
+  int64_t frames_pushed() const;
+  // horizon x raw_dim raw poses; throws Error when not ready().
+  void forecast(int horizon, float* out);
+  std::vector<float> forecast(int horizon);
+
+  const Model& model() const { return *model_; }
+
+ private:
+  struct State;
+  std::shared_ptr<const Model> model_;
+  std::unique_ptr<State> state_;
 };
 
 }  // namespace convmotion
