@@ -1,0 +1,184 @@
+"""CMU mocap data loading for the convmotion reference pipeline (SPEC section 3).
+
+Layout: <root>/{train,test}/<action>/<action>_<n>.txt, one frame per line,
+117 comma-separated floats (root position 3 + 38 joints x 3 exp-map).
+Numbering has gaps, so folders are globbed, never enumerated 1..n.
+
+* every second row (rows 0, 2, 4, ...) is used, as the original code does;
+* normalization statistics come from ALL raw training frames (before the
+  every-second-row subsampling) of the actions in ACTIONS that have training
+  data; `walking_extra` is never part of the statistics or training set;
+* dims with std < 1e-4 are unused (std stored as 1.0).
+"""
+from __future__ import annotations
+
+import glob
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_ROOT = os.path.normpath(os.path.join(REPO, "..", "shared", "data", "cmu_mocap"))
+
+# Fixed class order (index = class id of the long-term encoder's logits).
+# This is the alphabetical order the original code uses for CMU.
+ACTIONS = (
+    "basketball",
+    "basketball_signal",
+    "directing_traffic",
+    "jumping",
+    "running",
+    "soccer",
+    "walking",
+    "washwindow",
+)
+# The five actions with both training and test data here.
+FIVE = ("basketball", "jumping", "running", "soccer", "walking")
+
+RAW_DIM = 117
+STD_EPS = 1e-4
+WINDOW = 75  # seed 50 + target 25
+
+
+def _file_key(path: str):
+    m = re.search(r"_(\d+)\.txt$", path)
+    return (int(m.group(1)) if m else 1 << 30, path)
+
+
+def list_files(root: str, split: str, action: str) -> list[str]:
+    files = glob.glob(os.path.join(root, split, action, "*.txt"))
+    return sorted(files, key=_file_key)
+
+
+def read_raw(path: str) -> np.ndarray:
+    """All rows of one file, float64 [rows, 117]."""
+    a = np.loadtxt(path, delimiter=",", dtype=np.float64, ndmin=2)
+    if a.shape[1] != RAW_DIM:
+        raise ValueError(f"{path}: {a.shape[1]} values per frame, expected {RAW_DIM}")
+    return a
+
+
+def subsample(raw: np.ndarray) -> np.ndarray:
+    return raw[::2]
+
+
+@dataclass
+class Stats:
+    mean: np.ndarray  # [raw_dim]
+    std: np.ndarray  # [raw_dim], unused dims = 1.0
+    dims_to_use: np.ndarray  # int64 [D]
+    n_frames: int = 0
+
+    @property
+    def D(self) -> int:
+        return int(len(self.dims_to_use))
+
+    def normalize(self, raw: np.ndarray) -> np.ndarray:
+        return ((raw - self.mean) / self.std)[..., self.dims_to_use]
+
+    def denormalize(self, norm: np.ndarray) -> np.ndarray:
+        out = np.broadcast_to(self.mean, norm.shape[:-1] + (len(self.mean),)).copy()
+        out[..., self.dims_to_use] = norm * self.std[self.dims_to_use] + self.mean[self.dims_to_use]
+        return out
+
+
+def compute_stats(raw_frames: np.ndarray) -> Stats:
+    mean = raw_frames.mean(axis=0)
+    std = raw_frames.std(axis=0)  # population std (ddof=0), as numpy's default in the original
+    used = std >= STD_EPS
+    std = np.where(used, std, 1.0)
+    return Stats(mean=mean, std=std, dims_to_use=np.nonzero(used)[0].astype(np.int64),
+                 n_frames=int(raw_frames.shape[0]))
+
+
+@dataclass
+class Dataset:
+    root: str
+    stats: Stats
+    # action -> list of normalized, subsampled training sequences [n_i, D]
+    train: dict = field(default_factory=dict)
+    train_files: dict = field(default_factory=dict)
+    raw_train_frames: int = 0
+
+    def sampler(self, seed: int = 0):
+        return WindowSampler(self, seed)
+
+
+def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS) -> Dataset:
+    raws, files = {}, {}
+    for a in actions:
+        fs = list_files(root, "train", a)
+        if fs:
+            files[a] = fs
+            raws[a] = [read_raw(f) for f in fs]
+    if not raws:
+        raise FileNotFoundError(f"no training data under {root}/train")
+    allraw = np.concatenate([r for a in raws for r in raws[a]], axis=0)
+    stats = compute_stats(allraw)
+    train = {a: [stats.normalize(subsample(r)) for r in raws[a]] for a in raws}
+    return Dataset(root=root, stats=stats, train=train, train_files=files,
+                   raw_train_frames=int(allraw.shape[0]))
+
+
+class WindowSampler:
+    """Random training windows, as the original get_batch: a training file chosen
+    uniformly (every file equally likely, whatever its length or action), then a
+    uniformly random start; 75 consecutive (subsampled) frames."""
+
+    def __init__(self, ds: Dataset, seed: int = 0, length: int = WINDOW):
+        self.ds = ds
+        self.length = length
+        self.rng = np.random.RandomState(seed)
+        self.items = []  # (class id, sequence)
+        for a, seqs in ds.train.items():
+            for s in seqs:
+                if len(s) >= length:
+                    self.items.append((ACTIONS.index(a), a, s))
+        self.actions = sorted({a for _, a, _ in self.items}, key=ACTIONS.index)
+        self.by_action = {a: [it for it in self.items if it[1] == a] for a in self.actions}
+
+    def batch(self, n: int):
+        """-> (windows float32 [n, length, D], labels int64 [n])"""
+        D = self.ds.stats.D
+        x = np.empty((n, self.length, D), dtype=np.float32)
+        y = np.empty(n, dtype=np.int64)
+        for i in range(n):
+            cid, _, s = self.items[self.rng.randint(len(self.items))]
+            st = self.rng.randint(0, len(s) - self.length + 1)
+            x[i] = s[st:st + self.length]
+            y[i] = cid
+        return x, y
+
+    def get_state(self):
+        return self.rng.get_state()
+
+    def set_state(self, st):
+        self.rng.set_state(st)
+
+
+def load_test_sequence(root: str, action: str, stats: Stats, split: str = "test"):
+    """test/<action>/<action>_1.txt, every second row, normalized; None if absent."""
+    p = os.path.join(root, split, action, f"{action}_1.txt")
+    if not os.path.exists(p):
+        return None
+    return stats.normalize(subsample(read_raw(p)))
+
+
+if __name__ == "__main__":
+    import argparse
+    ap = argparse.ArgumentParser(description="summarize the CMU data")
+    ap.add_argument("--data", default=DEFAULT_ROOT)
+    args = ap.parse_args()
+    ds = load_train(args.data)
+    print(f"root {ds.root}")
+    print(f"raw training frames {ds.raw_train_frames}, D = {ds.stats.D} of {RAW_DIM}")
+    for a in ACTIONS:
+        fs = ds.train_files.get(a, [])
+        tp = os.path.join(args.data, "test", a, f"{a}_1.txt")
+        print(f"  {a:18s} train files {len(fs)} "
+              f"({sum(len(s) for s in ds.train.get(a, []))} subsampled frames); "
+              f"test {'present' if os.path.exists(tp) else 'ABSENT'}")
+    ds2 = load_train(args.data, ACTIONS + ("walking_extra",))
+    print(f"with train/walking_extra: raw frames {ds2.raw_train_frames}, D = {ds2.stats.D}")

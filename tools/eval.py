@@ -1,0 +1,296 @@
+"""CMU evaluation protocol (SPEC section 4), in numpy.
+
+Per test action: file test/<action>/<action>_1.txt, every second row, normalized
+with the training statistics. A fresh numpy.random.RandomState(1234567890) per
+action draws `windows` (8) starts, each randint(0, n - 75). Window = 75 frames:
+seed = first 50, target = last 25.
+
+Error: prediction and ground truth are denormalized to raw exp-map (so the
+ground truth's unused dims hold the training mean, as in the original), every
+3-vector (offsets 0, 3, ..., raw_dim - 3, root position included) goes
+exp-map -> rotation matrix -> Euler, dims 0..5 are set to 0, the dims whose std
+over the 75 ground-truth frames of that window exceeds 1e-4 are kept, the
+per-frame Euclidean distance over the kept dims is averaged over the windows.
+Reported: predicted frames 1, 3, 7, 9, 13, 24 (0-based) = 80 .. 1000 ms.
+
+CLI:
+    python tools/eval.py --model weights.safetensors [--data DIR] [--json out.json]
+                         [--windows N] [--float64]
+The CLI runs the model through reference.forecast_raw in float32 by default
+(--float64 for double); the zero-velocity baseline (last seed frame held) is
+always printed as well.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import data as D  # noqa: E402
+
+SEED = 1234567890
+SEED_LEN = 50
+HORIZON = 25
+WINDOW = SEED_LEN + HORIZON
+REPORT_FRAMES = (1, 3, 7, 9, 13, 24)
+REPORT_MS = (80, 160, 320, 400, 560, 1000)
+EPS_F32 = float(np.finfo(np.float32).eps)
+
+
+# --------------------------------------------------------------------------- rotations
+def expmap2rotmat(r: np.ndarray) -> np.ndarray:
+    """Rodrigues, vectorized: r [..., 3] -> R [..., 3, 3] (the original's formula)."""
+    r = np.asarray(r, dtype=np.float64)
+    theta = np.linalg.norm(r, axis=-1)
+    k = r / np.maximum(theta, EPS_F32)[..., None]
+    z = np.zeros_like(theta)
+    K = np.stack([
+        np.stack([z, -k[..., 2], k[..., 1]], -1),
+        np.stack([k[..., 2], z, -k[..., 0]], -1),
+        np.stack([-k[..., 1], k[..., 0], z], -1),
+    ], -2)
+    I = np.broadcast_to(np.eye(3), K.shape)
+    s = np.sin(theta)[..., None, None]
+    c = (1.0 - np.cos(theta))[..., None, None]
+    return I + s * K + c * (K @ K)
+
+
+def rotmat2euler(R: np.ndarray) -> np.ndarray:
+    """The original's rotmat2euler, vectorized: R [..., 3, 3] -> (E1, E2, E3) [..., 3]."""
+    R = np.asarray(R, dtype=np.float64)
+    r02 = R[..., 0, 2]
+    pos = r02 == 1.0
+    neg = r02 == -1.0
+    gen = ~(pos | neg)
+    E1 = np.zeros(r02.shape)
+    E2 = np.zeros(r02.shape)
+    E3 = np.zeros(r02.shape)
+    # general case (computed on a safe copy so the singular entries raise no warnings)
+    r02g = np.where(gen, r02, 0.0)
+    e2 = -np.arcsin(r02g)
+    ce = np.cos(e2)
+    e1 = np.arctan2(R[..., 1, 2] / ce, R[..., 2, 2] / ce)
+    e3 = np.arctan2(R[..., 0, 1] / ce, R[..., 0, 0] / ce)
+    E1 = np.where(gen, e1, E1)
+    E2 = np.where(gen, e2, E2)
+    E3 = np.where(gen, e3, E3)
+    # singular cases: E3 = 0, d = atan2(R01, R02)
+    d = np.arctan2(R[..., 0, 1], R[..., 0, 2])
+    E2 = np.where(neg, np.pi / 2, E2)
+    E1 = np.where(neg, 0.0 + d, E1)
+    E2 = np.where(pos, -np.pi / 2, E2)
+    E1 = np.where(pos, -0.0 + d, E1)
+    E3 = np.where(pos | neg, 0.0, E3)
+    return np.stack([E1, E2, E3], -1)
+
+
+def rotmat2euler_scalar(R) -> np.ndarray:
+    """Literal transcription of the original (one matrix), for tests."""
+    if R[0][2] == 1 or R[0][2] == -1:
+        E3 = 0
+        dlta = np.arctan2(R[0][1], R[0][2])
+        if R[0][2] == -1:
+            E2 = np.pi / 2
+            E1 = E3 + dlta
+        else:
+            E2 = -np.pi / 2
+            E1 = -E3 + dlta
+    else:
+        E2 = -np.arcsin(R[0][2])
+        E1 = np.arctan2(R[1][2] / np.cos(E2), R[2][2] / np.cos(E2))
+        E3 = np.arctan2(R[0][1] / np.cos(E2), R[0][0] / np.cos(E2))
+    return np.array([E1, E2, E3])
+
+
+def expmap_to_euler(raw: np.ndarray) -> np.ndarray:
+    """raw exp-map frames [..., raw_dim] -> Euler [..., raw_dim] (every 3-vector converted,
+    dims 0..5 then set to 0)."""
+    raw = np.asarray(raw, dtype=np.float64)
+    rd = raw.shape[-1]
+    assert rd % 3 == 0
+    v = raw.reshape(raw.shape[:-1] + (rd // 3, 3))
+    e = rotmat2euler(expmap2rotmat(v)).reshape(raw.shape)
+    e[..., 0:6] = 0.0
+    return e
+
+
+def frame_errors(pred_raw: np.ndarray, gt_raw: np.ndarray) -> np.ndarray:
+    """pred_raw [N, H, raw], gt_raw [N, 75, raw] (seed + target, denormalized).
+    Returns the per-window per-frame Euler error [N, H]."""
+    N, H = pred_raw.shape[:2]
+    out = np.empty((N, H))
+    pe = expmap_to_euler(pred_raw)
+    ge = expmap_to_euler(gt_raw)
+    for i in range(N):
+        keep = np.nonzero(np.std(ge[i], axis=0) > 1e-4)[0]
+        diff = ge[i, -H:][:, keep] - pe[i][:, keep]
+        out[i] = np.sqrt(np.sum(diff ** 2, axis=1))
+    return out
+
+
+# --------------------------------------------------------------------------- windows
+def window_starts(n: int, windows: int = 8, seed: int = SEED) -> list[int]:
+    rng = np.random.RandomState(seed)
+    return [int(rng.randint(0, n - WINDOW)) for _ in range(windows)]
+
+
+def windows_of(seq_norm: np.ndarray, windows: int = 8):
+    """-> (starts, normalized windows [W, 75, D])"""
+    n = len(seq_norm)
+    if n - WINDOW < 1:
+        raise ValueError(f"sequence too short for the protocol ({n} frames)")
+    st = window_starts(n, windows)
+    return st, np.stack([seq_norm[s:s + WINDOW] for s in st])
+
+
+def evaluate_sequences(seqs: dict, stats, forecast, windows: int = 8) -> dict:
+    """seqs: name -> normalized sequence [n, D]; forecast(seed_norm [W,50,D]) ->
+    normalized prediction [W,25,D] (or None for the zero-velocity baseline only).
+    Returns name -> {"model": [25], "zero_velocity": [25], "starts": [...]}."""
+    res = {}
+    for name, seq in seqs.items():
+        st, w = windows_of(seq, windows)
+        gt_raw = stats.denormalize(w)
+        zv = np.repeat(w[:, SEED_LEN - 1:SEED_LEN], HORIZON, axis=1)
+        r = {"starts": st,
+             "zero_velocity": frame_errors(stats.denormalize(zv), gt_raw).mean(0).tolist()}
+        if forecast is not None:
+            pred = forecast(w[:, :SEED_LEN])
+            r["model"] = frame_errors(pred, gt_raw).mean(0).tolist()
+        res[name] = r
+    return res
+
+
+def load_test_set(root: str, stats, actions=D.ACTIONS) -> tuple[dict, list]:
+    seqs, absent = {}, []
+    for a in actions:
+        s = D.load_test_sequence(root, a, stats)
+        if s is None:
+            absent.append(a)
+        else:
+            seqs[a] = s
+    return seqs, absent
+
+
+def model_forecaster(model, stats, dtype=None):
+    """Forecaster for a live ConvSeq2Seq (eval mode, no grad, the model's own dtype);
+    returns denormalized (raw) predictions; restores the model's training flag."""
+    import torch
+
+    def f(seed_norm):
+        was = model.training
+        model.eval()
+        try:
+            p = next(model.parameters())
+            dt = p.dtype if dtype is None else dtype
+            with torch.no_grad():
+                x = torch.as_tensor(np.asarray(seed_norm), dtype=dt, device=p.device)
+                pred, _ = model(x, HORIZON)
+            return stats.denormalize(pred.double().cpu().numpy())
+        finally:
+            model.train(was)
+    return f
+
+
+def evaluate_model(model, stats, root: str = D.DEFAULT_ROOT, actions=D.ACTIONS, windows: int = 8):
+    """Live-model evaluation on the test set (protocol of SPEC 4)."""
+    seqs, absent = load_test_set(root, stats, actions)
+    return evaluate_sequences(seqs, stats, model_forecaster(model, stats), windows), absent
+
+
+def validation_sequences(root: str, stats) -> dict:
+    """Held-out validation data that never touches the 8 actions' test files:
+    every test/walking_extra/*.txt (not loaded by the original code), every second row."""
+    seqs = {}
+    for p in sorted(D.glob.glob(os.path.join(root, "test", "walking_extra", "*.txt")), key=D._file_key):
+        s = stats.normalize(D.subsample(D.read_raw(p)))
+        if len(s) > WINDOW:
+            seqs[os.path.basename(p)[:-4]] = s
+    return seqs
+
+
+def validate(model, stats, seqs: dict, windows: int = 8) -> tuple[float, list]:
+    """Mean error over the reported frames (80..1000 ms) and over the sequences,
+    plus the per-horizon averages."""
+    res = evaluate_sequences(seqs, stats, model_forecaster(model, stats), windows)
+    m = np.mean([[r["model"][f] for f in REPORT_FRAMES] for r in res.values()], axis=0)
+    return float(m.mean()), m.tolist()
+
+
+# --------------------------------------------------------------------------- summaries
+def summarize(res: dict, key: str) -> dict:
+    out = {}
+    rows = {a: np.array(r[key])[list(REPORT_FRAMES)] for a, r in res.items() if key in r}
+    out["per_action"] = {a: v.tolist() for a, v in rows.items()}
+    if rows:
+        out["average_present"] = np.mean(list(rows.values()), axis=0).tolist()
+    five = [a for a in D.FIVE if a in rows]
+    if len(five) == len(D.FIVE):
+        out["average_five"] = np.mean([rows[a] for a in five], axis=0).tolist()
+    return out
+
+
+def format_table(summ: dict, title: str, absent=()) -> str:
+    lines = [title, f"{'action':20s}" + "".join(f"{ms:>8d}" for ms in REPORT_MS)]
+    for a, v in summ["per_action"].items():
+        lines.append(f"{a:20s}" + "".join(f"{x:8.3f}" for x in v))
+    if "average_present" in summ:
+        lines.append(f"{'avg (present)':20s}" + "".join(f"{x:8.3f}" for x in summ["average_present"]))
+    if "average_five" in summ:
+        lines.append(f"{'avg (5 actions)':20s}" + "".join(f"{x:8.3f}" for x in summ["average_five"]))
+    for a in absent:
+        lines.append(f"{a:20s}  absent (no test file)")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", help="format-v1 safetensors (omit for the zero-velocity baseline only)")
+    ap.add_argument("--data", default=D.DEFAULT_ROOT)
+    ap.add_argument("--json", help="write results here")
+    ap.add_argument("--windows", type=int, default=8)
+    ap.add_argument("--float64", action="store_true", help="run the model in float64 (default float32)")
+    args = ap.parse_args(argv)
+
+    forecast = None
+    if args.model:
+        import torch
+        import export
+        from reference import Normalization
+        model, norm, cfg = export.load(args.model)
+        from reference import forecast_raw
+        stats = Normalization(norm.mean, norm.std, norm.dims_to_use)
+        dt = torch.float64 if args.float64 else torch.float32
+        model = model.to(dt).eval()
+
+        def forecast(seed_norm):
+            return forecast_raw(model, stats, stats.denormalize(seed_norm), HORIZON, dtype=dt)
+        dtype_note = "float64" if args.float64 else "float32"
+    else:
+        stats = D.load_train(args.data).stats
+        dtype_note = None
+
+    seqs, absent = load_test_set(args.data, stats)
+    res = evaluate_sequences(seqs, stats, forecast, args.windows)
+    out = {"data": args.data, "windows": args.windows, "report_ms": list(REPORT_MS),
+           "absent": absent, "zero_velocity": summarize(res, "zero_velocity"),
+           "starts": {a: r["starts"] for a, r in res.items()}}
+    if forecast is not None:
+        out["model"] = summarize(res, "model")
+        out["model_path"] = args.model
+        out["dtype"] = dtype_note
+        print(format_table(out["model"], f"model {args.model} ({dtype_note}), {args.windows} windows", absent))
+        print()
+    print(format_table(out["zero_velocity"], f"zero-velocity baseline, {args.windows} windows", absent))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=1)
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+"""Tests for tools/eval.py: the SPEC-4 randint replication claim and the Euler
+conversion. Run: tools/.venv/bin/python -m pytest tools/test_eval.py  (or directly)."""
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import eval as E  # noqa: E402
+
+SPEC_DRAWS_214 = [130, 102, 47, 140, 51, 33, 171, 105]
+
+
+class MT19937:
+    """Plain MT19937 with the reference init_genrand (what std::mt19937(seed) does)."""
+
+    def __init__(self, seed):
+        self.mt = [0] * 624
+        self.mt[0] = seed & 0xFFFFFFFF
+        for i in range(1, 624):
+            self.mt[i] = (1812433253 * (self.mt[i - 1] ^ (self.mt[i - 1] >> 30)) + i) & 0xFFFFFFFF
+        self.idx = 624
+
+    def next32(self):
+        if self.idx >= 624:
+            mt = self.mt
+            for i in range(624):
+                y = (mt[i] & 0x80000000) | (mt[(i + 1) % 624] & 0x7FFFFFFF)
+                mt[i] = mt[(i + 397) % 624] ^ (y >> 1) ^ (0x9908B0DF if y & 1 else 0)
+            self.idx = 0
+        y = self.mt[self.idx]
+        self.idx += 1
+        y ^= y >> 11
+        y ^= (y << 7) & 0x9D2C5680
+        y ^= (y << 15) & 0xEFC60000
+        y ^= y >> 18
+        return y
+
+
+def spec_randint(gen, low, high):
+    """SPEC 4: r = high - 1 - low; mask = smallest 2^k - 1 >= r; draw, AND, redraw while > r."""
+    r = high - 1 - low
+    if r == 0:
+        return low
+    mask = r
+    for s in (1, 2, 4, 8, 16):
+        mask |= mask >> s
+    while True:
+        v = gen.next32() & mask
+        if v <= r:
+            return low + v
+
+
+def test_numpy_first_draws_range_214():
+    rng = np.random.RandomState(1234567890)
+    assert [int(rng.randint(0, 215)) for _ in range(8)] == SPEC_DRAWS_214
+
+
+def test_spec_algorithm_matches_numpy():
+    gen = MT19937(1234567890)
+    assert [spec_randint(gen, 0, 215) for _ in range(8)] == SPEC_DRAWS_214
+    # and for the ranges the CMU test files actually use, plus awkward ones
+    for high in (7, 8, 9, 215, 256, 257, 474, 1000, 1302, 65536, 100003):
+        gen = MT19937(1234567890)
+        rng = np.random.RandomState(1234567890)
+        ours = [spec_randint(gen, 0, high) for _ in range(8)]
+        theirs = [int(rng.randint(0, high)) for _ in range(8)]
+        assert ours == theirs, (high, ours, theirs)
+    # low != 0 (the H3.6M form randint(16, T - 150))
+    gen = MT19937(1234567890)
+    rng = np.random.RandomState(1234567890)
+    assert [spec_randint(gen, 16, 500) for _ in range(8)] == [int(rng.randint(16, 500)) for _ in range(8)]
+
+
+def test_window_starts_protocol():
+    assert E.window_starts(215 + 75) == SPEC_DRAWS_214
+
+
+def _rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def test_expmap_known_rotations():
+    np.testing.assert_allclose(E.expmap2rotmat(np.zeros(3)), np.eye(3), atol=0)
+    np.testing.assert_allclose(E.expmap2rotmat(np.array([0.3, 0, 0])), _rx(0.3), atol=1e-15)
+    np.testing.assert_allclose(E.expmap2rotmat(np.array([0, -1.1, 0])), _ry(-1.1), atol=1e-15)
+    np.testing.assert_allclose(E.expmap2rotmat(np.array([0, 0, 2.0])), _rz(2.0), atol=1e-15)
+    # a general axis: R is orthonormal, det 1, and rotates the axis onto itself
+    r = np.array([0.4, -0.7, 1.3])
+    R = E.expmap2rotmat(r)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-14)
+    assert abs(np.linalg.det(R) - 1) < 1e-14
+    np.testing.assert_allclose(R @ r, r, atol=1e-14)
+
+
+def test_euler_known_rotations():
+    # the convention: R = Rx(-E1) Ry(-E2) Rz(-E3)  (i.e. R^T = Rz(E3) Ry(E2) Rx(E1)),
+    # with |E2| < pi/2 and E1, E3 in (-pi, pi]
+    e = E.rotmat2euler(E.expmap2rotmat(np.array([0.3, 0, 0])))
+    np.testing.assert_allclose(e, [-0.3, 0, 0], atol=1e-15)
+    e = E.rotmat2euler(E.expmap2rotmat(np.array([0, 0.5, 0])))
+    np.testing.assert_allclose(e, [0, -0.5, 0], atol=1e-15)
+    e = E.rotmat2euler(E.expmap2rotmat(np.array([0, 0, -0.7])))
+    np.testing.assert_allclose(e, [0, 0, 0.7], atol=1e-15)
+    for e1, e2, e3 in [(0.1, 0.2, 0.3), (-1.0, 0.7, 2.5), (2.9, -1.2, -0.4)]:
+        R = _rx(-e1) @ _ry(-e2) @ _rz(-e3)
+        np.testing.assert_allclose(E.rotmat2euler(R), [e1, e2, e3], atol=1e-12)
+    # identity and the exact singular branches
+    np.testing.assert_array_equal(E.rotmat2euler(np.eye(3)), [0, 0, 0])
+    Rp = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])   # R02 == 1
+    np.testing.assert_allclose(E.rotmat2euler(Rp), [0.0, -math.pi / 2, 0.0])
+    Rm = np.array([[0.0, 0.6, -1.0], [0.0, 0.8, 0.0], [1.0, 0.0, 0.0]])   # R02 == -1
+    np.testing.assert_allclose(E.rotmat2euler(Rm), [math.atan2(0.6, -1.0), math.pi / 2, 0.0])
+    np.testing.assert_allclose(E.rotmat2euler_scalar(Rp), E.rotmat2euler(Rp))
+    np.testing.assert_allclose(E.rotmat2euler_scalar(Rm), E.rotmat2euler(Rm))
+
+
+def test_vectorized_matches_literal_transcription():
+    rng = np.random.RandomState(0)
+    v = rng.randn(500, 3) * 1.5
+    v[:5] = 0.0
+    v[5] = [1e-9, 0, 0]
+    R = E.expmap2rotmat(v)
+    ev = E.rotmat2euler(R)
+    es = np.stack([E.rotmat2euler_scalar(r) for r in R])
+    np.testing.assert_allclose(ev, es, rtol=0, atol=1e-15)
+
+
+def test_expmap_to_euler_zeroes_root():
+    raw = np.random.RandomState(1).randn(4, 117)
+    e = E.expmap_to_euler(raw)
+    assert e.shape == raw.shape
+    assert np.all(e[:, :6] == 0)
+    np.testing.assert_allclose(e[:, 6:9], E.rotmat2euler(E.expmap2rotmat(raw[:, 6:9])))
+
+
+def test_zero_velocity_identical_prediction_is_zero_error():
+    gt = np.random.RandomState(2).randn(2, 75, 117) * 0.3
+    err = E.frame_errors(gt[:, 50:], gt)
+    assert err.shape == (2, 25) and np.all(err == 0)
+
+
+if __name__ == "__main__":
+    for k, f in list(globals().items()):
+        if k.startswith("test_") and callable(f):
+            f()
+            print("ok", k)

@@ -1,0 +1,348 @@
+"""Train the CMU ConvSeq2Seq reference model (SPEC section 5).
+
+Recipe (the original code's, for CMU):
+  * valid padding, D = 70, classes = data.ACTIONS (fixed order: basketball,
+    basketball_signal, directing_traffic, jumping, running, soccer, walking,
+    washwindow; washwindow has no training data here, so its logit is never a target);
+  * Adam, lr 5e-5, staircase decay x0.99 every 10,000 steps; batch 16; 20,000 steps;
+  * training windows: 75 consecutive frames (every second row) from a random training
+    file (uniform over files), random start; seed = first 50, target = last 25;
+  * window mixing eta = 0.95 (fed eta * prediction + (1 - eta) * ground truth);
+  * dropout in train mode (CEM 0.2 / 0.2 / 0.5, decoder 0.5);
+  * L2 penalty 0.001 * sum(w^2) / 2 over EVERY trainable tensor of the network being
+    optimised, biases included (tf.nn.l2_loss over tf.trainable_variables(), as the
+    original adds it); the generator's penalty covers the generator, the
+    discriminator's penalty covers the discriminator;
+  * loss = MSE over the 25 predicted frames (mean over frames and dims)
+           + 0.01 x adversarial generator loss (--adversarial, SPEC's discriminator)
+           + cls_weight x cross-entropy of the long-term encoder's class logits
+             (not in the original, which never trained the logits; --cls-weight).
+  With --adversarial every iteration is one discriminator step and one generator step
+  on fresh batches.
+
+Validation (every --val-every steps) never touches the 8 actions' test files: it runs
+the SPEC-4 protocol (8 windows per file, RandomState(1234567890) per file) on every
+test/walking_extra/*.txt file (material the original code does not load), and reports
+the mean Euler error over 80..1000 ms (frames 1,3,7,9,13,24) averaged over the files.
+best.pt keeps the best such checkpoint.
+
+Outputs in --out (default tools/runs/cmu): latest.pt (every --ckpt-minutes, atomic),
+best.pt, train.log, status.json. Resume: the same command with --resume.
+Checkpoint layout: {"model", "config" (Config.to_json()), "norm" {mean,std,dims_to_use},
+"step", "optimizer", "disc", "disc_optimizer", "rng" {...}, "best_val", "args", ...}.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import random
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import data as D  # noqa: E402
+import eval as E  # noqa: E402
+from reference import CEM, Config, ConvSeq2Seq  # noqa: E402
+
+SEED_LEN, HORIZON = 50, 25
+
+
+class Discriminator(nn.Module):
+    """SPEC 5: CEM (128, 256, 256) over the 75-frame sequence -> 512, ReLU, concat one-hot
+    action, FC 256 + ReLU, FC 1 logit."""
+
+    def __init__(self, cfg: Config, frames: int = SEED_LEN + HORIZON):
+        super().__init__()
+        self.n_classes = cfg.n_classes
+        self.cem = CEM(cfg, frames, cfg.hidden, channels=(128, 256, 256))
+        self.fc1 = nn.Linear(cfg.hidden + cfg.n_classes, 256)
+        self.fc2 = nn.Linear(256, 1)
+
+    def forward(self, seq, labels):
+        h = F.relu(self.cem(seq))
+        onehot = F.one_hot(labels, self.n_classes).to(h.dtype)
+        return self.fc2(F.relu(self.fc1(torch.cat([h, onehot], 1)))).squeeze(1)
+
+
+class FastDropout(nn.Module):
+    """Inverted dropout with the mask drawn by a numpy PCG64 generator: the same
+    semantics as nn.Dropout (train mode only, kept values scaled by 1/(1-p)), about 3x
+    cheaper than torch's CPU bernoulli_, which took ~28% of a training step. Swapped in
+    for the reference model's nn.Dropout modules at training time only (no parameters,
+    so the state_dict is unchanged)."""
+
+    def __init__(self, p: float, gen: np.random.Generator):
+        super().__init__()
+        self.p = float(p)
+        self.gen = gen
+
+    def forward(self, x):
+        if not self.training or self.p == 0.0:
+            return x
+        keep = self.gen.random(tuple(x.shape), dtype=np.float32) >= self.p
+        mask = torch.from_numpy(keep.astype(np.float32) * np.float32(1.0 / (1.0 - self.p)))
+        return x * mask.to(x.dtype)
+
+
+def swap_dropout(module: nn.Module, gen: np.random.Generator) -> int:
+    n = 0
+    for name, child in module.named_children():
+        if isinstance(child, nn.Dropout):
+            setattr(module, name, FastDropout(child.p, gen))
+            n += 1
+        else:
+            n += swap_dropout(child, gen)
+    return n
+
+
+def l2_penalty(module: nn.Module, coef: float):
+    return coef * sum((p * p).sum() for p in module.parameters() if p.requires_grad) / 2
+
+
+def lr_at(step: int, args) -> float:
+    return args.lr * (args.decay ** (step // args.decay_every))
+
+
+def atomic_save(obj, path: str):
+    tmp = path + ".tmp"
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def atomic_json(obj, path: str):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=1)
+    os.replace(tmp, path)
+
+
+class Logger:
+    def __init__(self, path):
+        self.f = open(path, "a", buffering=1)
+
+    def __call__(self, msg):
+        line = f"[{time.strftime('%Y-%m-%d %H:%M:%S')}] {msg}"
+        print(line, flush=True)
+        self.f.write(line + "\n")
+
+
+def parse(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", default=D.DEFAULT_ROOT)
+    ap.add_argument("--out", default=os.path.join(D.REPO, "tools", "runs", "cmu"))
+    ap.add_argument("--iters", type=int, default=20000)
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--lr", type=float, default=5e-5)
+    ap.add_argument("--decay", type=float, default=0.99)
+    ap.add_argument("--decay-every", type=int, default=10000)
+    ap.add_argument("--eta", type=float, default=0.95)
+    ap.add_argument("--l2", type=float, default=0.001)
+    ap.add_argument("--adversarial", action=argparse.BooleanOptionalAction, default=True)
+    ap.add_argument("--adv-weight", type=float, default=0.01)
+    ap.add_argument("--cls-weight", type=float, default=0.1)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--log-every", type=int, default=50)
+    ap.add_argument("--val-every", type=int, default=1000)
+    ap.add_argument("--ckpt-minutes", type=float, default=3.0)
+    ap.add_argument("--resume", action="store_true", help="continue from <out>/latest.pt")
+    ap.add_argument("--bench", type=int, default=0, help="time this many steps, write nothing, exit")
+    return ap.parse_args(argv)
+
+
+def main(argv=None):
+    args = parse(argv)
+    torch.set_num_threads(args.threads)
+    if not args.bench:
+        os.makedirs(args.out, exist_ok=True)
+    log = Logger(os.path.join(args.out, "train.log")) if not args.bench else (lambda m: print(m, flush=True))
+    latest = os.path.join(args.out, "latest.pt")
+    ck = None
+    if args.resume:
+        ck = torch.load(latest, map_location="cpu", weights_only=False)
+        saved = ck["args"]
+        for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "adversarial",
+                  "adv_weight", "cls_weight", "seed", "data"):
+            if getattr(args, k) != saved[k]:
+                log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
+                    f"using the checkpoint's value")
+                setattr(args, k, saved[k])
+
+    random.seed(args.seed)
+    np.random.seed(args.seed)
+    torch.manual_seed(args.seed)
+
+    ds = D.load_train(args.data)
+    st = ds.stats
+    cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, classes=list(D.ACTIONS), padding="valid",
+                 dataset="cmu")
+    model = ConvSeq2Seq(cfg)
+    opt = torch.optim.Adam(model.parameters(), lr=args.lr)
+    disc = dopt = None
+    if args.adversarial:
+        disc = Discriminator(cfg)
+        dopt = torch.optim.Adam(disc.parameters(), lr=args.lr)
+    sampler = ds.sampler(args.seed)
+    drop_gen = np.random.default_rng(args.seed + 1)
+    n_drop = swap_dropout(model, drop_gen) + (swap_dropout(disc, drop_gen) if disc is not None else 0)
+    val_seqs = E.validation_sequences(args.data, st)
+    norm = {"mean": st.mean.tolist(), "std": st.std.tolist(), "dims_to_use": st.dims_to_use.tolist()}
+
+    step, best_val, elapsed0, history = 0, math.inf, 0.0, []
+    if ck is not None:
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        if disc is not None:
+            disc.load_state_dict(ck["disc"])
+            dopt.load_state_dict(ck["disc_optimizer"])
+        step, best_val, elapsed0 = ck["step"], ck["best_val"], ck["elapsed"]
+        history = ck.get("val_history", [])
+        sampler.set_state(ck["rng"]["sampler"])
+        torch.set_rng_state(ck["rng"]["torch"])
+        np.random.set_state(ck["rng"]["numpy"])
+        random.setstate(ck["rng"]["python"])
+        drop_gen.bit_generator.state = ck["rng"]["dropout"]
+        log(f"resumed from {latest} at step {step} (best val {best_val:.4f})")
+    else:
+        log(f"start: {vars(args)}")
+        log(f"data: {ds.raw_train_frames} raw training frames, D={st.D}, "
+            f"{len(sampler.items)} training files, validation files {len(val_seqs)}")
+        n_par = sum(p.numel() for p in model.parameters())
+        log(f"{n_drop} dropout modules use FastDropout")
+        log(f"model parameters {n_par}" + (f", discriminator {sum(p.numel() for p in disc.parameters())}"
+                                          if disc is not None else ""))
+
+    def checkpoint(path, elapsed):
+        atomic_save({
+            "model": model.state_dict(), "config": cfg.to_json(), "norm": norm,
+            "step": step, "optimizer": opt.state_dict(),
+            "disc": disc.state_dict() if disc is not None else None,
+            "disc_optimizer": dopt.state_dict() if dopt is not None else None,
+            "rng": {"sampler": sampler.get_state(), "torch": torch.get_rng_state(),
+                    "numpy": np.random.get_state(), "python": random.getstate(),
+                    "dropout": drop_gen.bit_generator.state},
+            "best_val": best_val, "elapsed": elapsed, "args": vars(args), "val_history": history,
+        }, path)
+
+    def status(elapsed, rate):
+        atomic_json({"step": step, "iters": args.iters, "elapsed_s": round(elapsed, 1),
+                     "steps_per_s": round(rate, 3),
+                     "eta_s": round((args.iters - step) / rate, 0) if rate > 0 else None,
+                     "best_val": best_val if math.isfinite(best_val) else None,
+                     "val_history": history, "time": time.strftime("%Y-%m-%d %H:%M:%S"),
+                     "adversarial": args.adversarial, "cls_weight": args.cls_weight},
+                    os.path.join(args.out, "status.json"))
+
+    model.train()
+    if disc is not None:
+        disc.train()
+    t_start = time.time()
+    t_ckpt = t_start
+    t_win, s_win = time.time(), step
+    acc = {}
+    rate = 0.0
+    bench_t0 = None
+    while step < args.iters:
+        lr = lr_at(step, args)
+        for g in opt.param_groups:
+            g["lr"] = lr
+        # ---- discriminator step (fresh batch)
+        if disc is not None:
+            for g in dopt.param_groups:
+                g["lr"] = lr
+            xb, yb = sampler.batch(args.batch)
+            x, y = torch.from_numpy(xb), torch.from_numpy(yb)
+            with torch.no_grad():
+                pred, _ = model(x[:, :SEED_LEN], HORIZON, targets=x[:, SEED_LEN:], eta=args.eta)
+            fake = torch.cat([x[:, :SEED_LEN], pred], 1)
+            lr_real, lr_fake = disc(x, y), disc(fake, y)
+            d_loss = (F.binary_cross_entropy_with_logits(lr_real, torch.ones_like(lr_real))
+                      + F.binary_cross_entropy_with_logits(lr_fake, torch.zeros_like(lr_fake)))
+            d_total = d_loss + l2_penalty(disc, args.l2)
+            dopt.zero_grad(set_to_none=True)
+            d_total.backward()
+            dopt.step()
+            acc["d"] = acc.get("d", 0.0) + d_loss.item()
+        # ---- generator step
+        xb, yb = sampler.batch(args.batch)
+        x, y = torch.from_numpy(xb), torch.from_numpy(yb)
+        pred, logits = model(x[:, :SEED_LEN], HORIZON, targets=x[:, SEED_LEN:], eta=args.eta)
+        mse = F.mse_loss(pred, x[:, SEED_LEN:])
+        l2 = l2_penalty(model, args.l2)
+        loss = mse + l2
+        if args.cls_weight > 0:
+            ce = F.cross_entropy(logits, y)
+            loss = loss + args.cls_weight * ce
+            acc["ce"] = acc.get("ce", 0.0) + ce.item()
+            acc["acc"] = acc.get("acc", 0.0) + (logits.argmax(1) == y).float().mean().item()
+        if disc is not None:
+            for p in disc.parameters():
+                p.requires_grad_(False)
+            lg = disc(torch.cat([x[:, :SEED_LEN], pred], 1), y)
+            adv = F.binary_cross_entropy_with_logits(lg, torch.ones_like(lg))
+            for p in disc.parameters():
+                p.requires_grad_(True)
+            loss = loss + args.adv_weight * adv
+            acc["adv"] = acc.get("adv", 0.0) + adv.item()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        acc["mse"] = acc.get("mse", 0.0) + mse.item()
+        acc["l2"] = acc.get("l2", 0.0) + l2.item()
+        step += 1
+
+        if args.bench:
+            if bench_t0 is None and step == 2:  # skip warm-up steps
+                bench_t0, bench_s0 = time.time(), step
+            if step >= args.bench + 2:
+                dt = time.time() - bench_t0
+                print(f"bench adversarial={args.adversarial} cls={args.cls_weight}: "
+                      f"{(step - bench_s0) / dt:.3f} steps/s, {dt / (step - bench_s0):.3f} s/step "
+                      f"mse {mse.item():.4f} l2 {l2.item():.4f}", flush=True)
+                return
+            continue
+
+        if step % args.log_every == 0 or step == args.iters:
+            now = time.time()
+            n = step - s_win
+            rate = n / max(now - t_win, 1e-9)
+            eta_s = (args.iters - step) / max(rate, 1e-9)
+            parts = " ".join(f"{k} {v / n:.4f}" for k, v in acc.items())
+            log(f"step {step}/{args.iters} lr {lr:.3g} {parts} | {rate:.2f} steps/s, "
+                f"ETA {eta_s / 60:.1f} min")
+            acc = {}
+            t_win, s_win = now, step
+        if step % args.val_every == 0 or step == args.iters:
+            tv = time.time()
+            v, per = E.validate(model, st, val_seqs)
+            history.append({"step": step, "val": v, "per_ms": per})
+            improved = v < best_val
+            if improved:
+                best_val = v
+            log(f"val step {step}: walking_extra mean {v:.4f} "
+                f"[{' '.join(f'{x:.3f}' for x in per)}]{' (best)' if improved else ''} "
+                f"({time.time() - tv:.1f} s)")
+            elapsed = elapsed0 + time.time() - t_start
+            if improved:
+                checkpoint(os.path.join(args.out, "best.pt"), elapsed)
+            checkpoint(latest, elapsed)
+            status(elapsed, rate)
+            t_ckpt = time.time()
+        elif time.time() - t_ckpt > args.ckpt_minutes * 60:
+            elapsed = elapsed0 + time.time() - t_start
+            checkpoint(latest, elapsed)
+            status(elapsed, rate)
+            t_ckpt = time.time()
+    log(f"done: step {step}, best val {best_val:.4f}, "
+        f"{(elapsed0 + time.time() - t_start) / 60:.1f} min in total")
+
+
+if __name__ == "__main__":
+    main()
