@@ -21,11 +21,13 @@
 #include <string>
 #include <vector>
 
+#include "convmotion/export.h"
+
 namespace convmotion {
 
 // One-line, human-readable description of what went wrong and where
 // (file, tensor or config field; expected and actual value).
-class Error : public std::runtime_error {
+class CONVMOTION_API Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
@@ -58,7 +60,7 @@ struct TensorInfo {
   int64_t bytes = 0;
 };
 
-class Model {
+class CONVMOTION_API Model {
  public:
   // Reads, validates (every tensor against the config, before using any data) and packs a
   // format-v1 weights file. Throws Error naming the file and what is wrong.
@@ -85,7 +87,7 @@ class Model {
 // A batch is split over `threads` worker threads owned by this object (0: one per hardware
 // thread); results do not depend on the thread count. Not safe to call from two threads at
 // once: give each thread its own Forecaster over the shared Model.
-class Forecaster {
+class CONVMOTION_API Forecaster {
  public:
   explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1, int threads = 0);
   ~Forecaster();
@@ -117,7 +119,7 @@ class Forecaster {
 // called whenever at least seed_length frames have been pushed and forecasts from the last
 // seed_length frames. Work already done for earlier frames is reused, so a tick costs only
 // what the new frame adds. The result equals Forecaster::forecast over the same frames.
-class StreamingForecaster {
+class CONVMOTION_API StreamingForecaster {
  public:
   explicit StreamingForecaster(std::shared_ptr<const Model> model);
   ~StreamingForecaster();

@@ -1,0 +1,143 @@
+/* convmotion C API: the C++ engine (convmotion.hpp) behind opaque handles and plain C types,
+ * for C programs, ROS nodes, Rust (bindgen or hand-written extern "C") and Python ctypes.
+ *
+ *   convmotion_model* model = NULL;
+ *   if (convmotion_model_load("weights/cmu.safetensors", &model) != CONVMOTION_OK) {
+ *     fprintf(stderr, "%s\n", convmotion_last_error());
+ *     return 1;
+ *   }
+ *   convmotion_forecaster* forecaster = NULL;
+ *   convmotion_forecaster_create(model, 1, 1, &forecaster);
+ *   convmotion_forecaster_forecast(forecaster, seed, seed_len, 1, 25, out, out_len);
+ *   convmotion_forecaster_free(forecaster);
+ *   convmotion_model_free(model);
+ *
+ * Conventions (the same for every function):
+ * - Functions that can fail return a status: CONVMOTION_OK (0) or one of the
+ *   CONVMOTION_ERROR_* codes below. No function throws, aborts, prints or exits; every C++
+ *   exception is caught at this boundary.
+ * - On failure, convmotion_last_error() returns a one-line message naming the function and
+ *   what was wrong (the file, the argument and its expected and actual value). The message is
+ *   per thread (thread-local), so threads never see each other's errors. A successful call
+ *   leaves it unchanged: test the status, then read the message.
+ * - Handles are created by *_load / *_create into an out-parameter (set to NULL on failure)
+ *   and released by the matching *_free, which accepts NULL.
+ * - Buffers are float arrays passed with their length in floats (not bytes), so a buffer of
+ *   the wrong size is reported as CONVMOTION_ERROR_ARGUMENT instead of being overrun. Pose
+ *   data are raw pose vectors, row-major: frame after frame, raw_dim floats a frame.
+ *   On failure, the contents of an output buffer are unspecified.
+ *
+ * Ownership and threading:
+ * - A model is immutable once loaded: any number of threads may use one model handle at the
+ *   same time (getters, creating forecasters and streams).
+ * - A forecaster or stream holds its own reference to the model: freeing the model handle
+ *   while forecasters made from it are alive is allowed; the weights go when the last user
+ *   goes.
+ * - A forecaster or stream owns scratch memory and must not be used by two threads at once:
+ *   give each thread (or each ROS callback group running in parallel) its own.
+ */
+#ifndef CONVMOTION_H
+#define CONVMOTION_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "convmotion/export.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Status codes. */
+#define CONVMOTION_OK 0
+#define CONVMOTION_ERROR_ARGUMENT 1  /* NULL pointer, count out of range or buffer of the wrong length */
+#define CONVMOTION_ERROR_NOT_READY 2 /* stream forecast before seed_length frames were pushed */
+#define CONVMOTION_ERROR_FAILED 3    /* the engine refused: unreadable or invalid model file, non-finite
+                                        input, classes asked of a model without classes, ... */
+#define CONVMOTION_ERROR_MEMORY 4    /* out of memory */
+#define CONVMOTION_ERROR_INTERNAL 5  /* an unexpected exception inside the library (a bug: please report) */
+
+typedef struct convmotion_model convmotion_model;
+typedef struct convmotion_forecaster convmotion_forecaster;
+typedef struct convmotion_stream convmotion_stream;
+
+/* The library version, e.g. "0.1.0". Static storage. */
+CONVMOTION_API const char* convmotion_version(void);
+
+/* The calling thread's message of its most recent failed call; "" before any failure.
+ * Valid until the next failing call on this thread. */
+CONVMOTION_API const char* convmotion_last_error(void);
+
+/* A short fixed name for a status code ("ok", "argument", "not ready", ...). Static storage. */
+CONVMOTION_API const char* convmotion_status_name(int status);
+
+/* ---- Model ---------------------------------------------------------------------------- */
+
+/* Reads, validates and packs a format-v1 weights file (safetensors). On success *model is a
+ * new handle; on failure it is NULL and the error names the file and what is wrong. */
+CONVMOTION_API int convmotion_model_load(const char* path, convmotion_model** model);
+CONVMOTION_API void convmotion_model_free(convmotion_model* model);
+
+/* Config values of the model (SPEC section 2). Each returns -1 (and sets the error) for a
+ * NULL model. */
+CONVMOTION_API int convmotion_model_raw_dim(const convmotion_model* model);     /* floats a frame */
+CONVMOTION_API int convmotion_model_input_dim(const convmotion_model* model);   /* D */
+CONVMOTION_API int convmotion_model_seed_length(const convmotion_model* model); /* frames a seed */
+CONVMOTION_API int convmotion_model_frame_ms(const convmotion_model* model);    /* ms between frames */
+CONVMOTION_API int convmotion_model_num_classes(const convmotion_model* model); /* 0: no classes */
+CONVMOTION_API int64_t convmotion_model_parameter_count(const convmotion_model* model);
+/* Name of class `index` (0 <= index < num_classes), or NULL (error set) when out of range.
+ * The string belongs to the model handle and lives as long as it. */
+CONVMOTION_API const char* convmotion_model_class_name(const convmotion_model* model, int index);
+/* The config's `dataset` field ("cmu", "h36m" or free text); NULL for a NULL model. */
+CONVMOTION_API const char* convmotion_model_dataset(const convmotion_model* model);
+
+/* ---- Forecaster: batch forecasts from whole seeds ------------------------------------- */
+
+/* Scratch memory for up to max_batch (>= 1) sequences is allocated here, none later.
+ * threads: worker threads splitting a batch (0: one per hardware thread; a control loop
+ * forecasting one sequence wants 1). */
+CONVMOTION_API int convmotion_forecaster_create(const convmotion_model* model, int max_batch, int threads,
+                                                convmotion_forecaster** forecaster);
+CONVMOTION_API void convmotion_forecaster_free(convmotion_forecaster* forecaster);
+
+/* seeds: batch x seed_length x raw_dim floats (seeds_len must equal that);
+ * out: batch x horizon x raw_dim floats (out_len must equal that). batch, horizon >= 1.
+ * Batches larger than max_batch run in chunks; sequence i gets exactly its lone result. */
+CONVMOTION_API int convmotion_forecaster_forecast(convmotion_forecaster* forecaster, const float* seeds,
+                                                  size_t seeds_len, int batch, int horizon, float* out,
+                                                  size_t out_len);
+
+/* Class probabilities (softmax of the long-term encoder's logits) of each seed:
+ * probabilities is batch x num_classes floats. CONVMOTION_ERROR_FAILED for a model without
+ * classes. */
+CONVMOTION_API int convmotion_forecaster_classify(convmotion_forecaster* forecaster, const float* seeds,
+                                                  size_t seeds_len, int batch, float* probabilities,
+                                                  size_t probabilities_len);
+
+/* ---- Stream: one frame per control tick ----------------------------------------------- */
+
+/* Frames arrive one at a time; once seed_length frames are in, a forecast from the last
+ * seed_length frames is available at every tick, equal to a forecaster's over those frames. */
+CONVMOTION_API int convmotion_stream_create(const convmotion_model* model, convmotion_stream** stream);
+CONVMOTION_API void convmotion_stream_free(convmotion_stream* stream);
+
+/* frame: raw_dim floats (frame_len must equal raw_dim); CONVMOTION_ERROR_FAILED for a
+ * non-finite value, in which case the frame is not added. */
+CONVMOTION_API int convmotion_stream_push(convmotion_stream* stream, const float* frame, size_t frame_len);
+/* Forgets every frame pushed (e.g. after a tracking loss). */
+CONVMOTION_API int convmotion_stream_reset(convmotion_stream* stream);
+/* 1 when at least seed_length frames were pushed since creation or reset, 0 when not,
+ * -1 (error set) for a NULL stream. */
+CONVMOTION_API int convmotion_stream_ready(const convmotion_stream* stream);
+/* Frames pushed since creation or reset; -1 (error set) for a NULL stream. */
+CONVMOTION_API int64_t convmotion_stream_frames_pushed(const convmotion_stream* stream);
+/* out: horizon x raw_dim floats (out_len must equal that), horizon >= 1.
+ * CONVMOTION_ERROR_NOT_READY before seed_length frames were pushed. */
+CONVMOTION_API int convmotion_stream_forecast(convmotion_stream* stream, int horizon, float* out, size_t out_len);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* CONVMOTION_H */

@@ -1,0 +1,316 @@
+// The C API (include/convmotion/convmotion.h): a thin layer over the C++ API that checks
+// every pointer and buffer length, turns exceptions into status codes and keeps the message
+// in a thread-local string.
+#include "convmotion/convmotion.h"
+
+#include <cstdio>
+#include <exception>
+#include <memory>
+#include <new>
+#include <string>
+#include <utility>
+
+#include "convmotion/convmotion.hpp"
+
+struct convmotion_model {
+  std::shared_ptr<const convmotion::Model> model;
+};
+
+struct convmotion_forecaster {
+  convmotion::Forecaster forecaster;
+  explicit convmotion_forecaster(convmotion::Forecaster f) : forecaster(std::move(f)) {}
+};
+
+struct convmotion_stream {
+  convmotion::StreamingForecaster stream;
+  explicit convmotion_stream(convmotion::StreamingForecaster s) : stream(std::move(s)) {}
+};
+
+namespace {
+
+thread_local std::string last_error;
+
+// Assigning the message may itself run out of memory; the status code still tells the
+// caller what happened, and the message is then left empty.
+int fail(int status, const char* function, const char* what, const char* what2 = "") noexcept {
+  try {
+    last_error.assign(function);
+    last_error += ": ";
+    last_error += what;
+    last_error += what2;
+  } catch (...) {
+    last_error.clear();  // never throws: clear() keeps the buffer
+  }
+  return status;
+}
+
+int fail(int status, const char* function, const std::string& what) noexcept {
+  return fail(status, function, what.c_str());
+}
+
+// Runs `body` (which returns a status) with every exception mapped to a status code.
+template <typename Body>
+int guarded(const char* function, Body&& body) noexcept {
+  try {
+    return body();
+  } catch (const convmotion::Error& e) {
+    return fail(CONVMOTION_ERROR_FAILED, function, e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(CONVMOTION_ERROR_MEMORY, function, "out of memory");
+  } catch (const std::exception& e) {
+    return fail(CONVMOTION_ERROR_INTERNAL, function, "unexpected error: ", e.what());
+  } catch (...) {
+    return fail(CONVMOTION_ERROR_INTERNAL, function, "unexpected non-standard exception");
+  }
+}
+
+int null_argument(const char* function, const char* name) noexcept {
+  return fail(CONVMOTION_ERROR_ARGUMENT, function, name, " is NULL");
+}
+
+// `len` floats given where the shape `what` needs `expected`.
+int wrong_length(const char* function, const char* name, size_t len, size_t expected, const std::string& what) {
+  return fail(CONVMOTION_ERROR_ARGUMENT, function,
+              std::string(name) + " holds " + std::to_string(len) + " floats, expected " + what + " = " +
+                  std::to_string(expected));
+}
+
+std::string shape(const char* a, int na, const char* b, int nb, const char* c, int nc) {
+  return std::string(a) + " " + std::to_string(na) + " x " + b + " " + std::to_string(nb) + " x " + c + " " +
+         std::to_string(nc);
+}
+
+const convmotion::Config* config_of(const convmotion_model* model, const char* function) noexcept {
+  if (model == nullptr) {
+    null_argument(function, "model");
+    return nullptr;
+  }
+  return &model->model->config();
+}
+
+int check_seeds(const char* function, const convmotion::Config& c, const float* seeds, size_t seeds_len, int batch) {
+  if (seeds == nullptr) return null_argument(function, "seeds");
+  if (batch < 1) return fail(CONVMOTION_ERROR_ARGUMENT, function, "batch must be >= 1, got " + std::to_string(batch));
+  const size_t expected = static_cast<size_t>(batch) * c.seed_length * c.raw_dim;
+  if (seeds_len != expected)
+    return wrong_length(function, "seeds", seeds_len, expected,
+                        shape("batch", batch, "seed_length", c.seed_length, "raw_dim", c.raw_dim));
+  return CONVMOTION_OK;
+}
+
+int check_horizon(const char* function, int horizon) {
+  if (horizon < 1)
+    return fail(CONVMOTION_ERROR_ARGUMENT, function, "horizon must be >= 1, got " + std::to_string(horizon));
+  return CONVMOTION_OK;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* convmotion_version(void) { return CONVMOTION_VERSION; }
+
+const char* convmotion_last_error(void) { return last_error.c_str(); }
+
+const char* convmotion_status_name(int status) {
+  switch (status) {
+    case CONVMOTION_OK:
+      return "ok";
+    case CONVMOTION_ERROR_ARGUMENT:
+      return "invalid argument";
+    case CONVMOTION_ERROR_NOT_READY:
+      return "not ready";
+    case CONVMOTION_ERROR_FAILED:
+      return "failed";
+    case CONVMOTION_ERROR_MEMORY:
+      return "out of memory";
+    case CONVMOTION_ERROR_INTERNAL:
+      return "internal error";
+    default:
+      return "unknown status";
+  }
+}
+
+int convmotion_model_load(const char* path, convmotion_model** model) {
+  constexpr const char* fn = "convmotion_model_load";
+  if (model == nullptr) return null_argument(fn, "model");
+  *model = nullptr;
+  if (path == nullptr) return null_argument(fn, "path");
+  return guarded(fn, [&] {
+    auto handle = std::make_unique<convmotion_model>();
+    handle->model = convmotion::Model::load(path);
+    *model = handle.release();
+    return CONVMOTION_OK;
+  });
+}
+
+void convmotion_model_free(convmotion_model* model) { delete model; }
+
+#define CONVMOTION_INT_GETTER(name, expression)                                \
+  int convmotion_model_##name(const convmotion_model* model) {                 \
+    const convmotion::Config* c = config_of(model, "convmotion_model_" #name); \
+    return c == nullptr ? -1 : static_cast<int>(expression);                   \
+  }
+CONVMOTION_INT_GETTER(raw_dim, c->raw_dim)
+CONVMOTION_INT_GETTER(input_dim, c->input_dim)
+CONVMOTION_INT_GETTER(seed_length, c->seed_length)
+CONVMOTION_INT_GETTER(frame_ms, c->frame_ms)
+CONVMOTION_INT_GETTER(num_classes, c->classes.size())
+#undef CONVMOTION_INT_GETTER
+
+int64_t convmotion_model_parameter_count(const convmotion_model* model) {
+  if (model == nullptr) {
+    null_argument("convmotion_model_parameter_count", "model");
+    return -1;
+  }
+  return model->model->parameter_count();
+}
+
+const char* convmotion_model_class_name(const convmotion_model* model, int index) {
+  constexpr const char* fn = "convmotion_model_class_name";
+  const convmotion::Config* c = config_of(model, fn);
+  if (c == nullptr) return nullptr;
+  const int n = static_cast<int>(c->classes.size());
+  if (index < 0 || index >= n) {
+    guarded(fn, [&] {
+      return fail(CONVMOTION_ERROR_ARGUMENT, fn,
+                  "index " + std::to_string(index) + " is out of range, the model has " + std::to_string(n) +
+                      " classes");
+    });
+    return nullptr;
+  }
+  return c->classes[static_cast<size_t>(index)].c_str();
+}
+
+const char* convmotion_model_dataset(const convmotion_model* model) {
+  const convmotion::Config* c = config_of(model, "convmotion_model_dataset");
+  return c == nullptr ? nullptr : c->dataset.c_str();
+}
+
+int convmotion_forecaster_create(const convmotion_model* model, int max_batch, int threads,
+                                 convmotion_forecaster** forecaster) {
+  constexpr const char* fn = "convmotion_forecaster_create";
+  if (forecaster == nullptr) return null_argument(fn, "forecaster");
+  *forecaster = nullptr;
+  if (model == nullptr) return null_argument(fn, "model");
+  return guarded(fn, [&] {
+    if (max_batch < 1)
+      return fail(CONVMOTION_ERROR_ARGUMENT, fn, "max_batch must be >= 1, got " + std::to_string(max_batch));
+    if (threads < 0)
+      return fail(CONVMOTION_ERROR_ARGUMENT, fn,
+                  "threads must be >= 0 (0: one per hardware thread), got " + std::to_string(threads));
+    *forecaster = new convmotion_forecaster(convmotion::Forecaster(model->model, max_batch, threads));
+    return CONVMOTION_OK;
+  });
+}
+
+void convmotion_forecaster_free(convmotion_forecaster* forecaster) { delete forecaster; }
+
+int convmotion_forecaster_forecast(convmotion_forecaster* forecaster, const float* seeds, size_t seeds_len,
+                                   int batch, int horizon, float* out, size_t out_len) {
+  constexpr const char* fn = "convmotion_forecaster_forecast";
+  if (forecaster == nullptr) return null_argument(fn, "forecaster");
+  return guarded(fn, [&] {
+    const convmotion::Config& c = forecaster->forecaster.model().config();
+    if (const int s = check_seeds(fn, c, seeds, seeds_len, batch); s != CONVMOTION_OK) return s;
+    if (const int s = check_horizon(fn, horizon); s != CONVMOTION_OK) return s;
+    if (out == nullptr) return null_argument(fn, "out");
+    const size_t expected = static_cast<size_t>(batch) * horizon * c.raw_dim;
+    if (out_len != expected)
+      return wrong_length(fn, "out", out_len, expected, shape("batch", batch, "horizon", horizon, "raw_dim", c.raw_dim));
+    forecaster->forecaster.forecast(seeds, batch, horizon, out);
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_forecaster_classify(convmotion_forecaster* forecaster, const float* seeds, size_t seeds_len,
+                                   int batch, float* probabilities, size_t probabilities_len) {
+  constexpr const char* fn = "convmotion_forecaster_classify";
+  if (forecaster == nullptr) return null_argument(fn, "forecaster");
+  return guarded(fn, [&] {
+    const convmotion::Config& c = forecaster->forecaster.model().config();
+    if (const int s = check_seeds(fn, c, seeds, seeds_len, batch); s != CONVMOTION_OK) return s;
+    if (probabilities == nullptr) return null_argument(fn, "probabilities");
+    const int classes = static_cast<int>(c.classes.size());
+    // A model without classes is the engine's error (FAILED), not a length mismatch.
+    const size_t expected = static_cast<size_t>(batch) * classes;
+    if (classes > 0 && probabilities_len != expected)
+      return wrong_length(fn, "probabilities", probabilities_len, expected,
+                          "batch " + std::to_string(batch) + " x classes " + std::to_string(classes));
+    forecaster->forecaster.classify(seeds, batch, probabilities);
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_stream_create(const convmotion_model* model, convmotion_stream** stream) {
+  constexpr const char* fn = "convmotion_stream_create";
+  if (stream == nullptr) return null_argument(fn, "stream");
+  *stream = nullptr;
+  if (model == nullptr) return null_argument(fn, "model");
+  return guarded(fn, [&] {
+    *stream = new convmotion_stream(convmotion::StreamingForecaster(model->model));
+    return CONVMOTION_OK;
+  });
+}
+
+void convmotion_stream_free(convmotion_stream* stream) { delete stream; }
+
+int convmotion_stream_push(convmotion_stream* stream, const float* frame, size_t frame_len) {
+  constexpr const char* fn = "convmotion_stream_push";
+  if (stream == nullptr) return null_argument(fn, "stream");
+  if (frame == nullptr) return null_argument(fn, "frame");
+  return guarded(fn, [&] {
+    const int raw_dim = stream->stream.model().config().raw_dim;
+    if (frame_len != static_cast<size_t>(raw_dim))
+      return wrong_length(fn, "frame", frame_len, static_cast<size_t>(raw_dim), "raw_dim");
+    stream->stream.push(frame);
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_stream_reset(convmotion_stream* stream) {
+  constexpr const char* fn = "convmotion_stream_reset";
+  if (stream == nullptr) return null_argument(fn, "stream");
+  return guarded(fn, [&] {
+    stream->stream.reset();
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_stream_ready(const convmotion_stream* stream) {
+  if (stream == nullptr) {
+    null_argument("convmotion_stream_ready", "stream");
+    return -1;
+  }
+  return stream->stream.ready() ? 1 : 0;
+}
+
+int64_t convmotion_stream_frames_pushed(const convmotion_stream* stream) {
+  if (stream == nullptr) {
+    null_argument("convmotion_stream_frames_pushed", "stream");
+    return -1;
+  }
+  return stream->stream.frames_pushed();
+}
+
+int convmotion_stream_forecast(convmotion_stream* stream, int horizon, float* out, size_t out_len) {
+  constexpr const char* fn = "convmotion_stream_forecast";
+  if (stream == nullptr) return null_argument(fn, "stream");
+  return guarded(fn, [&] {
+    const convmotion::Config& c = stream->stream.model().config();
+    if (const int s = check_horizon(fn, horizon); s != CONVMOTION_OK) return s;
+    if (out == nullptr) return null_argument(fn, "out");
+    const size_t expected = static_cast<size_t>(horizon) * c.raw_dim;
+    if (out_len != expected)
+      return wrong_length(fn, "out", out_len, expected,
+                          "horizon " + std::to_string(horizon) + " x raw_dim " + std::to_string(c.raw_dim));
+    if (!stream->stream.ready())
+      return fail(CONVMOTION_ERROR_NOT_READY, fn,
+                  std::to_string(stream->stream.frames_pushed()) + " frames pushed, the model needs " +
+                      std::to_string(c.seed_length) + " before the first forecast");
+    stream->stream.forecast(horizon, out);
+    return CONVMOTION_OK;
+  });
+}
+
+}  // extern "C"
