@@ -4,6 +4,7 @@ project(convmotion VERSION 0.1.0 LANGUAGES C CXX)
 option(CONVMOTION_WERROR "Treat compiler warnings as errors" OFF)
 option(CONVMOTION_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CONVMOTION_BUILD_CLI "Build the motionpred command-line tool" ON)
+option(CONVMOTION_BUILD_BENCH "Build the Google Benchmark microbenchmarks in bench/" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -78,7 +79,7 @@ add_library(convmotion::convmotion_static ALIAS convmotion)
 
 if(CONVMOTION_BUILD_CLI)
   find_package(CLI11 REQUIRED CONFIG)
-  add_executable(motionpred cli/main.cpp cli/atomic_write.cpp cli/predict.cpp cli/info.cpp)
+  add_executable(motionpred cli/main.cpp cli/atomic_write.cpp cli/predict.cpp cli/info.cpp cli/bench.cpp)
   target_include_directories(motionpred PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(motionpred PRIVATE convmotion CLI11::CLI11 nlohmann_json::nlohmann_json
                                            PkgConfig::OPENBLAS convmotion_warnings)
@@ -87,6 +88,10 @@ endif()
 if(CONVMOTION_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(CONVMOTION_BUILD_BENCH)
+  add_subdirectory(bench)
 endif()
 
 include(cmake/install.cmake)

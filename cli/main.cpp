@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   };
   add(motionpred::add_predict);
   add(motionpred::add_info);
+  add(motionpred::add_bench);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,12 @@
+# Microbenchmarks (Google Benchmark, Debian's libbenchmark-dev). CI compiles them and never
+# runs them: timings on a shared CI machine mean nothing. Run them with
+#   build-x/bench/convmotion_bench --benchmark_filter=gemm/short
+find_package(benchmark REQUIRED)
+if(NOT TARGET convmotion_testing)
+  message(FATAL_ERROR "CONVMOTION_BUILD_BENCH needs CONVMOTION_BUILD_TESTS=ON: the benchmarks build their "
+                      "CMU-shaped model with tests/testing.hpp's random_model")
+endif()
+add_executable(convmotion_bench bench_kernels.cpp)
+target_include_directories(convmotion_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(convmotion_bench PRIVATE convmotion convmotion_testing benchmark::benchmark PkgConfig::OPENBLAS
+                                               convmotion_warnings)

@@ -1,0 +1,240 @@
+// Microbenchmarks of the kernels at the exact shapes of a CMU-shaped model (raw_dim 117,
+// D 70, valid padding, 64/128/128 channels, 8 classes), plus full forecasts through the
+// public API. Random weights: only the shapes matter for time.
+//
+// Names (tools/compare.py parses them; keep them stable):
+//   im2col/<layer>/<full|row>/b<B>        unfold a whole layer, or one output row (what an
+//                                         exact incremental forecast adds per step)
+//   leaky_relu/<layer>/<full|row>/b<B>    the activation after that convolution
+//   gemm/<layer>/<full|row>/b<B>/t<T>     its GEMM (M = B * positions, N = out_c, K = patch)
+//   gemm/<fc>/b<B>/t<T>                   fully connected layers (M = B)
+//   sgemm_peak/<n>/t<T>                   a large square GEMM: the machine's sgemm ceiling
+//   forecast/h25/b<B>/t<T>                Forecaster(model, B, T).forecast(..., 25, ...)
+//   streaming_tick/h25                    StreamingForecaster push + forecast(25)
+// <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for kernels::gemm.
+// Every benchmark reports real time; GEMMs report FLOP/s (2 M N K per call).
+#include <benchmark/benchmark.h>
+#include <cblas.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "convmotion/convmotion.hpp"
+#include "kernels/kernels.hpp"
+#include "model_impl.hpp"
+#include "testing.hpp"
+
+namespace {
+
+namespace cm = convmotion;
+using cm::kernels::ConvShape;
+
+nlohmann::json cmu_config() {
+  nlohmann::json c = cm::testing::small_config(false);
+  c["raw_dim"] = 117;
+  c["input_dim"] = 70;
+  c["channels"] = {64, 128, 128};
+  c["hidden"] = 512;
+  c["decoder_hidden"] = 512;
+  c["classes"] = {"basketball", "basketball_signal", "directing_traffic", "jumping",
+                  "running",    "soccer",            "walking",           "washwindow"};
+  c["dataset"] = "cmu";
+  return c;
+}
+
+// tests' random_model gives the structure; its weights are rescaled to PyTorch's default
+// init range (+-1/sqrt(fan_in)) so that 25 autoregressive steps stay finite, as a trained
+// model's do (non-finite values could change the timing).
+std::shared_ptr<const cm::Model> cmu_shaped_model() {
+  cm::testing::TensorFileSpec spec = cm::testing::random_model(cmu_config(), 7);
+  uint32_t seed = 100;
+  for (auto& [name, t] : spec.tensors) {
+    if (name.rfind("norm.", 0) == 0 || t.shape.size() < 2) continue;
+    size_t n = 1, fan_in = 1;
+    for (size_t i = 0; i < t.shape.size(); ++i) {
+      n *= static_cast<size_t>(t.shape[i]);
+      if (i > 0) fan_in *= static_cast<size_t>(t.shape[i]);
+    }
+    const float a = 1.f / std::sqrt(static_cast<float>(fan_in));
+    t = cm::testing::f32_tensor(t.shape, cm::testing::random_floats(n, ++seed, -a, a));
+  }
+  static cm::testing::TempDir dir;  // lives until exit; the model is read once at start
+  const std::string path = dir.path("cmu_shaped.safetensors");
+  cm::testing::write_bytes(path, cm::testing::serialize(spec));
+  return cm::Model::load(path);
+}
+
+struct Layer {
+  std::string name;
+  ConvShape shape;
+};
+
+std::vector<Layer> conv_layers(const cm::Model& m) {
+  std::vector<Layer> out;
+  const cm::Model::Impl& impl = m.impl();
+  for (int l = 0; l < 3; ++l) out.push_back({"long.conv" + std::to_string(l + 1), impl.long_encoder.conv[l]});
+  for (int l = 0; l < 3; ++l) out.push_back({"short.conv" + std::to_string(l + 1), impl.short_encoder.conv[l]});
+  return out;
+}
+
+void set_flops(benchmark::State& state, double m, double n, double k) {
+  state.counters["FLOP/s"] = benchmark::Counter(2.0 * m * n * k, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["M"] = m;
+  state.counters["N"] = n;
+  state.counters["K"] = k;
+}
+
+// One im2col per sequence of the batch, as the forecaster does (maps are per sequence).
+void bm_im2col(benchmark::State& state, ConvShape s, bool row, int batch) {
+  const size_t in_floats = static_cast<size_t>(s.in_t) * s.in_w * s.in_c;
+  const int rows = row ? 1 : s.out_t;
+  const size_t col_floats = static_cast<size_t>(rows) * s.out_w * s.patch();
+  const std::vector<float> in = cm::testing::random_floats(in_floats * batch, 1);
+  std::vector<float> col(col_floats * batch);
+  const int first = row ? s.out_t - 1 : 0;
+  for (auto _ : state) {
+    for (int b = 0; b < batch; ++b)
+      cm::kernels::im2col(s, in.data() + b * in_floats, first, first + rows, col.data() + b * col_floats);
+    benchmark::DoNotOptimize(col.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["bytes_out"] = static_cast<double>(col.size() * sizeof(float));
+}
+
+void bm_leaky_relu(benchmark::State& state, ConvShape s, bool row, int batch) {
+  const int m = batch * (row ? s.out_w : s.positions());
+  std::vector<float> y = cm::testing::random_floats(static_cast<size_t>(m) * s.out_c, 2);
+  for (auto _ : state) {
+    // slope 1 keeps the values unchanged, so every iteration sees the same data.
+    cm::kernels::bias_leaky_relu(y.data(), m, s.out_c, nullptr, 1.0f);
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void bm_gemm(benchmark::State& state, int m, int n, int k, int threads) {
+  openblas_set_num_threads(threads);
+  const std::vector<float> a = cm::testing::random_floats(static_cast<size_t>(m) * k, 3);
+  const std::vector<float> b = cm::testing::random_floats(static_cast<size_t>(k) * n, 4);
+  std::vector<float> c(static_cast<size_t>(m) * n);
+  for (auto _ : state) {
+    cm::kernels::gemm(m, n, k, a.data(), b.data(), c.data());
+    benchmark::DoNotOptimize(c.data());
+    benchmark::ClobberMemory();
+  }
+  set_flops(state, m, n, k);
+}
+
+std::vector<float> raw_seeds(const cm::Model& model, int batch) {
+  const cm::Config& c = model.config();
+  const cm::Normalizer& norm = model.impl().norm;
+  std::vector<float> seeds(static_cast<size_t>(batch) * c.seed_length * c.raw_dim);
+  const std::vector<float> noise = cm::testing::random_floats(seeds.size(), 5, -0.3f, 0.3f);
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    const size_t d = i % static_cast<size_t>(c.raw_dim);
+    seeds[i] = norm.mean[d] + noise[i] * norm.std[d];
+  }
+  return seeds;
+}
+
+void bm_forecast(benchmark::State& state, std::shared_ptr<const cm::Model> model, int batch, int threads) {
+  openblas_set_num_threads(threads);
+  const cm::Config& c = model->config();
+  cm::Forecaster forecaster(model, batch, threads);
+  const std::vector<float> seeds = raw_seeds(*model, batch);
+  std::vector<float> out(static_cast<size_t>(batch) * 25 * c.raw_dim);
+  forecaster.forecast(seeds.data(), batch, 25, out.data());
+  for (float v : out)
+    if (!std::isfinite(v)) {
+      state.SkipWithError("the forecast is not finite");
+      return;
+    }
+  for (auto _ : state) {
+    forecaster.forecast(seeds.data(), batch, 25, out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["naive_FLOP/s"] = benchmark::Counter(2.0 * static_cast<double>(model->multiply_adds(25)) * batch,
+                                                      benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void bm_streaming(benchmark::State& state, std::shared_ptr<const cm::Model> model) {
+  const cm::Config& c = model->config();
+  cm::StreamingForecaster stream(model);
+  const std::vector<float> frames = raw_seeds(*model, 4);  // 4 * seed_length frames, cycled
+  const int n_frames = 4 * c.seed_length;
+  std::vector<float> out(static_cast<size_t>(25) * c.raw_dim);
+  int next = 0;
+  for (int i = 0; i < c.seed_length; ++i, ++next) stream.push(frames.data() + static_cast<size_t>(i) * c.raw_dim);
+  for (auto _ : state) {
+    stream.push(frames.data() + static_cast<size_t>(next++ % n_frames) * c.raw_dim);
+    stream.forecast(25, out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+
+void register_all(const std::shared_ptr<const cm::Model>& model) {
+  const cm::Model::Impl& m = model->impl();
+  const int batches[] = {1, 64};
+  const int thread_counts[] = {1, 2};
+  const std::vector<Layer> layers = conv_layers(*model);
+
+  for (const Layer& l : layers)
+    for (bool row : {false, true})
+      for (int b : batches) {
+        const std::string tail = "/" + l.name + (row ? "/row" : "/full") + "/b" + std::to_string(b);
+        benchmark::RegisterBenchmark(("im2col" + tail).c_str(), bm_im2col, l.shape, row, b)->UseRealTime();
+        benchmark::RegisterBenchmark(("leaky_relu" + tail).c_str(), bm_leaky_relu, l.shape, row, b)->UseRealTime();
+      }
+
+  for (const Layer& l : layers)
+    for (bool row : {false, true})
+      for (int b : batches)
+        for (int t : thread_counts) {
+          const int rows_m = b * (row ? l.shape.out_w : l.shape.positions());
+          const std::string name = "gemm/" + l.name + (row ? "/row" : "/full") + "/b" + std::to_string(b) + "/t" +
+                                   std::to_string(t);
+          benchmark::RegisterBenchmark(name.c_str(), bm_gemm, rows_m, l.shape.out_c, l.shape.patch(), t)
+              ->UseRealTime();
+        }
+
+  struct Fc {
+    const char* name;
+    const cm::DenseLayer* layer;
+  };
+  const Fc fcs[] = {{"long.fc", &m.long_encoder.fc},
+                    {"short.fc", &m.short_encoder.fc},
+                    {"decoder.fc1_long", &m.decoder_fc1_long},
+                    {"decoder.fc1_short", &m.decoder_fc1_short},
+                    {"decoder.fc2", &m.decoder_fc2}};
+  for (const Fc& fc : fcs)
+    for (int b : batches)
+      for (int t : thread_counts) {
+        const std::string name = std::string("gemm/") + fc.name + "/b" + std::to_string(b) + "/t" + std::to_string(t);
+        benchmark::RegisterBenchmark(name.c_str(), bm_gemm, b, fc.layer->out, fc.layer->in, t)->UseRealTime();
+      }
+
+  for (int t : thread_counts)
+    benchmark::RegisterBenchmark(("sgemm_peak/2048/t" + std::to_string(t)).c_str(), bm_gemm, 2048, 2048, 2048, t)
+        ->UseRealTime();
+
+  for (int b : batches)
+    for (int t : thread_counts)
+      benchmark::RegisterBenchmark(("forecast/h25/b" + std::to_string(b) + "/t" + std::to_string(t)).c_str(),
+                                   bm_forecast, model, b, t)
+          ->UseRealTime()
+          ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("streaming_tick/h25", bm_streaming, model)->UseRealTime()->Unit(benchmark::kMillisecond);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  register_all(cmu_shaped_model());
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
