@@ -1,8 +1,10 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "json_checked.hpp"
 #include "model_impl.hpp"
 #include "safetensors.hpp"
 
@@ -16,6 +18,13 @@ using nlohmann::json;
 constexpr int kMaxDim = 1 << 16;          // raw_dim, input_dim, channels, hidden sizes
 constexpr int kMaxFrames = 1 << 16;       // seed_length, window, long_frames
 constexpr int kMaxKernel = 64;            // kernel and stride extents
+constexpr int kMaxClasses = 1024;         // entries of config.classes
+constexpr size_t kMaxClassName = 256;     // bytes of one class name
+constexpr size_t kMaxConfigBytes = 256u << 10;  // the config JSON text (a real one is < 1 KiB)
+// Forecast scratch memory of one sequence (activations, im2col patches, windows), computed
+// from the config at load time. The CMU model needs about 1 MiB; a config far beyond this is
+// refused here instead of failing, or exhausting memory, when a Forecaster is built.
+constexpr int64_t kMaxScratchBytesPerSequence = int64_t{256} << 20;
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) { throw Error(path + ": " + what); }
 
@@ -26,7 +35,11 @@ const json& require(const std::string& path, const json& cfg, const char* key) {
 
 int require_int(const std::string& path, const json& cfg, const char* key, int lo, int hi) {
   const json& v = require(path, cfg, key);
-  if (!v.is_number_integer()) fail(path, std::string("config.") + key + " must be an integer, got " + v.dump());
+  if (!v.is_number_integer())
+    fail(path, std::string("config.") + key + " must be an integer, got " + printable(v.dump()));
+  if (v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(hi))
+    fail(path, std::string("config.") + key + " = " + v.dump() + " is out of range [" + std::to_string(lo) + ", " +
+                   std::to_string(hi) + "]");
   const int64_t x = v.get<int64_t>();
   if (x < lo || x > hi)
     fail(path, std::string("config.") + key + " = " + std::to_string(x) + " is out of range [" + std::to_string(lo) +
@@ -39,12 +52,13 @@ std::vector<int> require_int_array(const std::string& path, const json& cfg, con
   const json& v = require(path, cfg, key);
   if (!v.is_array() || v.size() != n)
     fail(path, std::string("config.") + key + " must be an array of " + std::to_string(n) + " integers, got " +
-                   v.dump());
+                   printable(v.dump()));
   std::vector<int> out;
   for (const json& e : v) {
-    if (!e.is_number_integer() || e.get<int64_t>() < lo || e.get<int64_t>() > hi)
+    if (!e.is_number_integer() || (e.is_number_unsigned() && e.get<uint64_t>() > static_cast<uint64_t>(hi)) ||
+        e.get<int64_t>() < lo || e.get<int64_t>() > hi)
       fail(path, std::string("config.") + key + " entries must be integers in [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "], got " + v.dump());
+                     std::to_string(hi) + "], got " + printable(v.dump()));
     out.push_back(static_cast<int>(e.get<int64_t>()));
   }
   return out;
@@ -52,29 +66,30 @@ std::vector<int> require_int_array(const std::string& path, const json& cfg, con
 
 std::string require_string(const std::string& path, const json& cfg, const char* key) {
   const json& v = require(path, cfg, key);
-  if (!v.is_string()) fail(path, std::string("config.") + key + " must be a string, got " + v.dump());
+  if (!v.is_string()) fail(path, std::string("config.") + key + " must be a string, got " + printable(v.dump()));
   return v.get<std::string>();
 }
 
 Config parse_config(const std::string& path, const std::map<std::string, std::string>& metadata) {
   auto fmt = metadata.find("format");
   if (fmt == metadata.end()) fail(path, "__metadata__ has no 'format' (expected \"convmotion\")");
-  if (fmt->second != "convmotion") fail(path, "__metadata__.format is \"" + fmt->second + "\", expected \"convmotion\"");
+  if (fmt->second != "convmotion")
+    fail(path, "__metadata__.format is \"" + printable(fmt->second) + "\", expected \"convmotion\"");
   auto ver = metadata.find("format_version");
   if (ver == metadata.end()) fail(path, "__metadata__ has no 'format_version' (expected \"1\")");
   if (ver->second != "1")
-    fail(path, "unknown format_version \"" + ver->second + "\" (this engine reads version \"1\")");
+    fail(path, "unknown format_version \"" + printable(ver->second) + "\" (this engine reads version \"1\")");
   auto text = metadata.find("config");
   if (text == metadata.end()) fail(path, "__metadata__ has no 'config'");
-  json j;
-  try {
-    j = json::parse(text->second);
-  } catch (const json::parse_error& e) {
-    std::string what = e.what();
-    std::replace(what.begin(), what.end(), '\n', ' ');
-    fail(path, "__metadata__.config is not valid JSON: " + what);
-  }
-  if (!j.is_object()) fail(path, "__metadata__.config must be a JSON object");
+  if (text->second.size() > kMaxConfigBytes)
+    fail(path, "__metadata__.config is " + std::to_string(text->second.size()) + " bytes, over the limit of " +
+                   std::to_string(kMaxConfigBytes));
+  // Unknown keys are allowed and may nest, so depth is generous; arrays fit kMaxClasses.
+  const JsonShapeLimits limits{8, 256, 4096};
+  const json j = parse_checked_json(text->second.data(), text->second.data() + text->second.size(), limits,
+                                    path + ": __metadata__.config");
+  if (!j.is_object())
+    fail(path, "__metadata__.config must be a JSON object, got " + std::string(j.type_name()));
 
   Config c;
   c.raw_dim = require_int(path, j, "raw_dim", 1, kMaxDim);
@@ -95,21 +110,31 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
   } else if (padding == "same") {
     c.padding = Padding::kSame;
   } else {
-    fail(path, "config.padding is \"" + padding + "\", expected \"valid\" or \"same\"");
+    fail(path, "config.padding is \"" + printable(padding) + "\", expected \"valid\" or \"same\"");
   }
   const json& slope = require(path, j, "leaky_slope");
-  if (!slope.is_number() || !std::isfinite(slope.get<double>()))
-    fail(path, "config.leaky_slope must be a finite number, got " + slope.dump());
-  c.leaky_slope = slope.get<float>();
+  // Bounded before the conversion to float, which is undefined for doubles beyond its range.
+  if (!slope.is_number() || !(slope.get<double>() >= 0.0 && slope.get<double>() <= 1.0))
+    fail(path, "config.leaky_slope must be a number in [0, 1], got " + printable(slope.dump()));
+  c.leaky_slope = static_cast<float>(slope.get<double>());
   c.hidden = require_int(path, j, "hidden", 1, kMaxDim);
   c.decoder_hidden = require_int(path, j, "decoder_hidden", 1, kMaxDim);
   const json& classes = require(path, j, "classes");
-  if (!classes.is_array()) fail(path, "config.classes must be an array of strings, got " + classes.dump());
+  if (!classes.is_array()) fail(path, "config.classes must be an array of strings, got " + printable(classes.dump()));
+  if (classes.size() > static_cast<size_t>(kMaxClasses))
+    fail(path, "config.classes has " + std::to_string(classes.size()) + " entries, over the limit of " +
+                   std::to_string(kMaxClasses));
   for (const json& name : classes) {
-    if (!name.is_string()) fail(path, "config.classes must hold strings, got " + name.dump());
-    c.classes.push_back(name.get<std::string>());
+    if (!name.is_string()) fail(path, "config.classes must hold strings, got " + printable(name.dump()));
+    const std::string& n = name.get_ref<const std::string&>();
+    // Class names end up on the CLI's one-line messages.
+    if (n.size() > kMaxClassName || std::any_of(n.begin(), n.end(), [](char ch) {
+          return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f;
+        }))
+      fail(path, "config.classes entry \"" + printable(n) + "\" must be at most " + std::to_string(kMaxClassName) +
+                     " bytes without control characters");
+    c.classes.push_back(n);
   }
-  if (c.classes.size() > static_cast<size_t>(kMaxDim)) fail(path, "config.classes has too many entries");
   c.frame_ms = require_int(path, j, "frame_ms", 1, 1 << 20);
   c.dataset = require_string(path, j, "dataset");
 
@@ -134,13 +159,69 @@ void expect_tensor(const SafetensorsFile& f, const std::string& name, const std:
                        shape_string(e.shape));
 }
 
+std::string float_text(float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
+  return buf;
+}
+
 std::vector<float> finite_f32(const SafetensorsFile& f, const std::string& name) {
   std::vector<float> v = f.f32(name);
   for (size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i]))
-      fail(f.path(), "tensor '" + name + "': element " + std::to_string(i) + " is not finite (" +
-                         std::to_string(v[i]) + ")");
+      fail(f.path(), "tensor '" + name + "': element " + std::to_string(i) + " is not finite (" + float_text(v[i]) +
+                         ")");
   return v;
+}
+
+// The network weights of SPEC section 2 (norm.* excluded), the only tensors parameter_count() counts.
+bool is_network_tensor(const std::string& name) {
+  for (const char* prefix : {"long.", "short."})
+    for (const char* layer : {"conv1.weight", "conv2.weight", "conv3.weight", "fc.weight", "fc.bias"})
+      if (name == std::string(prefix) + layer) return true;
+  for (const char* layer : {"fc1.weight", "fc1.bias", "fc2.weight", "fc2.bias"})
+    if (name == std::string("decoder.") + layer) return true;
+  return false;
+}
+
+// The forecast scratch of one sequence, in int64 with every product checked, before any code
+// multiplies these sizes in `int` (ConvShape::positions(), the fc input width, GEMM sizes):
+// every buffer below the limit keeps all of those products far from overflowing.
+void check_scratch(const std::string& path, const Config& cfg, const ConvEncoder& long_enc,
+                   const ConvEncoder& short_enc) {
+  constexpr int64_t kLimit = kMaxScratchBytesPerSequence / static_cast<int64_t>(sizeof(float));
+  auto size = [&](const std::string& what, std::initializer_list<int64_t> factors) {
+    int64_t n = 1;
+    bool overflow = false;
+    for (int64_t f : factors) {
+      if (f != 0 && n > std::numeric_limits<int64_t>::max() / f) overflow = true;
+      if (!overflow) n *= f;
+    }
+    if (overflow || n > kLimit)
+      fail(path, "config: the " + what + " of one sequence would take " +
+                     (overflow ? std::string("more than 2^63") : std::to_string(n)) + " floats, over the limit of " +
+                     std::to_string(kLimit) + " (" + std::to_string(kMaxScratchBytesPerSequence >> 20) + " MiB)");
+    return n;
+  };
+  int64_t col = 0, act = 0;
+  for (const auto* enc : {&long_enc, &short_enc})
+    for (int l = 0; l < 3; ++l) {
+      const kernels::ConvShape& sh = enc->conv[l];
+      const std::string layer = std::string(enc == &long_enc ? "long" : "short") + "-term conv" + std::to_string(l + 1);
+      col = std::max(col, size("im2col patches of the " + layer,
+                               {sh.out_t, sh.out_w, sh.kernel_t, sh.kernel_w, sh.in_c}));
+      act = std::max(act, size("activations of the " + layer, {sh.out_t, sh.out_w, sh.out_c}));
+    }
+  const int64_t total = size("normalized seed", {cfg.seed_length, cfg.input_dim}) +
+                        size("raw seed", {cfg.seed_length, cfg.raw_dim}) +
+                        size("short-term window", {cfg.window, cfg.input_dim}) + col + 2 * act +
+                        size("encoder outputs", {2 * static_cast<int64_t>(cfg.hidden) +
+                                                 static_cast<int64_t>(cfg.classes.size())}) +
+                        size("decoder activations", {2, cfg.decoder_hidden}) + cfg.input_dim;
+  if (total > kLimit)
+    fail(path, "config: forecast scratch memory of one sequence would take " + std::to_string(total) +
+                   " floats, over the limit of " + std::to_string(kLimit) + " (" +
+                   std::to_string(kMaxScratchBytesPerSequence >> 20) + " MiB)");
 }
 
 // PyTorch linear [out, in] -> [in, out], with the input index optionally remapped.
@@ -150,10 +231,10 @@ DenseLayer pack_dense(const std::vector<float>& w, const std::vector<float>& bia
   DenseLayer d;
   d.in = in_count;
   d.out = out;
-  d.weight.resize(static_cast<size_t>(in_count) * out);
+  std::vector<float> t(static_cast<size_t>(in_count) * out);
   for (int o = 0; o < out; ++o)
-    for (int i = 0; i < in_count; ++i)
-      d.weight[static_cast<size_t>(i) * out + o] = w[static_cast<size_t>(o) * in + in_offset + i];
+    for (int i = 0; i < in_count; ++i) t[static_cast<size_t>(i) * out + o] = w[static_cast<size_t>(o) * in + in_offset + i];
+  d.weight = kernels::pack_b(t.data(), in_count, out);
   d.bias = bias;
   return d;
 }
@@ -176,8 +257,9 @@ void pack_encoder(const SafetensorsFile& f, const std::string& prefix, int fc_ou
   for (int l = 0; l < 3; ++l) {
     const kernels::ConvShape& s = enc->conv[l];
     const std::vector<float> w = finite_f32(f, prefix + ".conv" + std::to_string(l + 1) + ".weight");
-    enc->conv_weight[l].resize(static_cast<size_t>(s.patch()) * s.out_c);
-    kernels::pack_conv_weight(s, w.data(), enc->conv_weight[l].data());
+    std::vector<float> b(static_cast<size_t>(s.patch()) * s.out_c);
+    kernels::pack_conv_weight(s, w.data(), b.data());
+    enc->conv_weight[l] = kernels::pack_b(b.data(), s.patch(), s.out_c);
   }
   // fc rows: PyTorch flattens (c, t, w); the engine's activations are (t, w, c).
   const kernels::ConvShape& s = enc->conv[2];
@@ -185,15 +267,16 @@ void pack_encoder(const SafetensorsFile& f, const std::string& prefix, int fc_ou
   const std::vector<float> w = finite_f32(f, prefix + ".fc.weight");
   enc->fc.in = features;
   enc->fc.out = fc_out;
-  enc->fc.weight.resize(static_cast<size_t>(features) * fc_out);
+  std::vector<float> b(static_cast<size_t>(features) * fc_out);
   for (int c = 0; c < s.out_c; ++c)
     for (int t = 0; t < s.out_t; ++t)
       for (int x = 0; x < s.out_w; ++x) {
         const size_t torch_in = (static_cast<size_t>(c) * s.out_t + t) * s.out_w + x;
         const size_t engine_in = (static_cast<size_t>(t) * s.out_w + x) * s.out_c + c;
         for (int o = 0; o < fc_out; ++o)
-          enc->fc.weight[engine_in * fc_out + o] = w[static_cast<size_t>(o) * features + torch_in];
+          b[engine_in * fc_out + o] = w[static_cast<size_t>(o) * features + torch_in];
       }
+  enc->fc.weight = kernels::pack_b(b.data(), features, fc_out);
   enc->fc.bias = finite_f32(f, prefix + ".fc.bias");
 }
 
@@ -263,6 +346,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
   // 1. Geometry and every tensor's dtype and shape, before reading any data.
   impl->long_encoder = make_encoder_geometry(path, cfg, "long", cfg.long_frames);
   impl->short_encoder = make_encoder_geometry(path, cfg, "short", cfg.window);
+  check_scratch(path, cfg, impl->long_encoder, impl->short_encoder);
   load_encoder(f, cfg, "long", cfg.hidden + n_classes, &impl->long_encoder);
   load_encoder(f, cfg, "short", cfg.hidden, &impl->short_encoder);
   expect_tensor(f, "decoder.fc1.weight", "F32", {cfg.decoder_hidden, 2 * cfg.hidden});
@@ -275,8 +359,8 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
 
   for (const auto& [name, e] : f.entries()) {
     TensorInfo info{name, e.dtype, e.shape, static_cast<int64_t>(e.end - e.begin)};
-    if (name.rfind("long.", 0) == 0 || name.rfind("short.", 0) == 0 || name.rfind("decoder.", 0) == 0)
-      impl->parameter_count += e.elements();
+    // Extra tensors are allowed and ignored (docs/SECURITY.md); they are listed, not counted.
+    if (is_network_tensor(name)) impl->parameter_count += e.elements();
     impl->tensors.push_back(std::move(info));
   }
 
@@ -303,9 +387,10 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
       fail(path, "tensor 'norm.dims_to_use': must be strictly increasing, element " + std::to_string(i) + " = " +
                      std::to_string(dims[i]) + " follows " + std::to_string(dims[i - 1]));
     const float s = norm.std[static_cast<size_t>(dims[i])];
-    if (!(s > 0.f))
-      fail(path, "tensor 'norm.std': element " + std::to_string(dims[i]) + " (a used dim) must be positive, got " +
-                     std::to_string(s));
+    // Normalization divides by it: zero, negative or subnormal would give Inf or garbage.
+    if (!(s >= std::numeric_limits<float>::min()))
+      fail(path, "tensor 'norm.std': element " + std::to_string(dims[i]) +
+                     " (a used dim) must be a positive normal float, got " + float_text(s));
     norm.dims.push_back(static_cast<int>(dims[i]));
   }
   return std::make_shared<const Model>(std::move(impl));

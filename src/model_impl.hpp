@@ -7,13 +7,14 @@
 
 #include "convmotion/convmotion.hpp"
 #include "kernels/kernels.hpp"
+#include "kernels/packed_gemm.hpp"
 
 namespace convmotion {
 
 // A fully connected layer packed for y[N x out] = x[N x in] * weight[in x out] + bias.
 struct DenseLayer {
   int in = 0, out = 0;
-  std::vector<float> weight;  // in x out, row-major
+  kernels::PackedMatrix weight;  // in x out, in 16-column panels
   std::vector<float> bias;    // out, empty when the layer has none
 };
 
@@ -23,7 +24,7 @@ struct DenseLayer {
 struct ConvEncoder {
   int frames = 0;
   std::array<kernels::ConvShape, 3> conv;
-  std::array<std::vector<float>, 3> conv_weight;  // packed: patch() x out_c
+  std::array<kernels::PackedMatrix, 3> conv_weight;  // patch() x out_c, in 16-column panels
   DenseLayer fc;
 };
 

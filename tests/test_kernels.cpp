@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "kernels/kernels.hpp"
+#include "kernels/packed_gemm.hpp"
 #include "testing.hpp"
 
 namespace convmotion {
@@ -84,6 +85,52 @@ TEST(Convolution, Im2colOfARowRangeEqualsThoseRowsOfTheWhole) {
   kernels::im2col(s, in.data(), begin, end, part.data());
   for (size_t i = 0; i < part.size(); ++i)
     ASSERT_EQ(part[i], all[static_cast<size_t>(begin) * s.out_w * s.patch() + i]) << i;
+}
+
+// The engine's packed GEMM against cblas_sgemm at odd sizes, with and without accumulation.
+TEST(PackedGemm, MatchesCblasAtOddSizes) {
+  const int shapes[][3] = {{1, 1, 1}, {1, 512, 1024}, {5, 70, 512}, {7, 17, 3}, {13, 128, 896},
+                           {6, 33, 14}, {65, 128, 896}, {37, 520, 301}, {4, 16, 1792}, {100, 31, 64}};
+  uint32_t seed = 40;
+  for (const auto& shape : shapes) {
+    const int m = shape[0], n = shape[1], k = shape[2];
+    const auto a = testing::random_floats(static_cast<size_t>(m) * k, ++seed);
+    const auto b = testing::random_floats(static_cast<size_t>(k) * n, ++seed);
+    const auto c0 = testing::random_floats(static_cast<size_t>(m) * n, ++seed);
+    const kernels::PackedMatrix packed = kernels::pack_b(b.data(), k, n);
+    for (bool accumulate : {false, true}) {
+      std::vector<float> want = c0, fast = c0, generic = c0;
+      kernels::gemm(m, n, k, a.data(), b.data(), want.data(), accumulate);
+      kernels::packed_gemm(m, a.data(), k, packed, fast.data(), n, accumulate);
+      kernels::packed_gemm_generic(m, a.data(), k, packed, generic.data(), n, accumulate, 0, packed.panels());
+      double worst = 0.0;
+      for (size_t i = 0; i < want.size(); ++i) worst = std::max(worst, std::abs(double(fast[i]) - want[i]));
+      EXPECT_LT(worst, 2e-6 * k) << m << "x" << n << "x" << k;
+      // The vector kernel and the portable one do the same arithmetic, bit for bit.
+      EXPECT_EQ(fast, generic) << m << "x" << n << "x" << k;
+    }
+  }
+}
+
+TEST(PackedGemm, RowsDoNotDependOnHowManyRowsOrPanelsACallCovers) {
+  const int m = 23, n = 75, k = 211;
+  const auto a = testing::random_floats(static_cast<size_t>(m) * k, 7);
+  const auto b = testing::random_floats(static_cast<size_t>(k) * n, 8);
+  const kernels::PackedMatrix packed = kernels::pack_b(b.data(), k, n);
+  std::vector<float> all(static_cast<size_t>(m) * n);
+  kernels::packed_gemm(m, a.data(), k, packed, all.data(), n, false);
+  for (int rows : {1, 2, 5, 6, 7, 11}) {
+    std::vector<float> part(static_cast<size_t>(m) * n);
+    for (int i = 0; i < m; i += rows) {
+      const int r = std::min(rows, m - i);
+      // Split the panels in two calls too, as two threads would.
+      kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed, part.data() + static_cast<size_t>(i) * n,
+                           n, false, 0, 2);
+      kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed, part.data() + static_cast<size_t>(i) * n,
+                           n, false, 2, packed.panels());
+    }
+    EXPECT_EQ(part, all) << rows << " rows a call";
+  }
 }
 
 TEST(Activation, BiasLeakyReluAppliesSlopeToNegativesOnly) {

@@ -19,25 +19,20 @@ bool conv_axis(int in, int kernel, int stride, bool same, int* out, int* pad_bef
   return *out >= 1;
 }
 
-void im2col(const ConvShape& s, const float* in, int row_begin, int row_end, float* col) {
+void im2col_row(const ConvShape& s, const float* const* in_rows, float* col) {
   const int c = s.in_c;
-  const size_t row_bytes = sizeof(float) * static_cast<size_t>(s.kernel_w) * c;
-  for (int ot = row_begin; ot < row_end; ++ot) {
-    for (int ow = 0; ow < s.out_w; ++ow) {
-      const int w0 = ow * s.stride_w - s.pad_w;
-      for (int kt = 0; kt < s.kernel_t; ++kt) {
-        const int t = ot * s.stride_t - s.pad_t + kt;
-        float* dst = col + static_cast<size_t>(kt) * s.kernel_w * c;
-        if (t < 0 || t >= s.in_t) {
-          std::memset(dst, 0, row_bytes);
-          continue;
-        }
-        const float* src_row = in + static_cast<size_t>(t) * s.in_w * c;
-        if (w0 >= 0 && w0 + s.kernel_w <= s.in_w) {
-          // Interior: the kw x c patch row is contiguous in the channel-last layout.
-          std::memcpy(dst, src_row + static_cast<size_t>(w0) * c, row_bytes);
-          continue;
-        }
+  const size_t row_floats = static_cast<size_t>(s.kernel_w) * c;
+  for (int ow = 0; ow < s.out_w; ++ow) {
+    const int w0 = ow * s.stride_w - s.pad_w;
+    for (int kt = 0; kt < s.kernel_t; ++kt) {
+      float* dst = col + kt * row_floats;
+      const float* src_row = in_rows[kt];
+      if (!src_row) {
+        std::fill(dst, dst + row_floats, 0.f);
+      } else if (w0 >= 0 && w0 + s.kernel_w <= s.in_w) {
+        // Interior: the kw x c patch row is contiguous in the channel-last layout.
+        std::memcpy(dst, src_row + static_cast<size_t>(w0) * c, row_floats * sizeof(float));
+      } else {
         for (int kw = 0; kw < s.kernel_w; ++kw) {
           const int w = w0 + kw;
           float* d = dst + static_cast<size_t>(kw) * c;
@@ -48,8 +43,21 @@ void im2col(const ConvShape& s, const float* in, int row_begin, int row_end, flo
           }
         }
       }
-      col += s.patch();
     }
+    col += s.patch();
+  }
+}
+
+void im2col(const ConvShape& s, const float* in, int row_begin, int row_end, float* col) {
+  constexpr int kMaxKernelT = 64;  // the loader bounds kernel extents to this
+  const float* rows[kMaxKernelT];
+  for (int ot = row_begin; ot < row_end; ++ot) {
+    for (int kt = 0; kt < s.kernel_t; ++kt) {
+      const int t = ot * s.stride_t - s.pad_t + kt;
+      rows[kt] = (t < 0 || t >= s.in_t) ? nullptr : in + static_cast<size_t>(t) * s.in_w * s.in_c;
+    }
+    im2col_row(s, rows, col);
+    col += static_cast<size_t>(s.out_w) * s.patch();
   }
 }
 

@@ -28,11 +28,20 @@ bool conv_axis(int in, int kernel, int stride, bool same, int* out, int* pad_bef
 // in the padding read zeros. col holds (row_end - row_begin) * out_w rows of patch() floats.
 void im2col(const ConvShape& s, const float* in, int row_begin, int row_end, float* col);
 
+// One output row (out_w patches) from the kernel_t input rows it covers, each a pointer to
+// in_w x in_c floats or null for a zero-padding row. Used when input rows live in caches
+// rather than in one contiguous map.
+void im2col_row(const ConvShape& s, const float* const* in_rows, float* col);
+
 // PyTorch conv weight [out_c, in_c, kT, kW] -> GEMM operand B [kT*kW*in_c, out_c].
 void pack_conv_weight(const ConvShape& s, const float* torch_weight, float* packed);
 
 // C[M x N] = A[M x K] * B[K x N] (+ C when accumulate), row-major, through cblas_sgemm.
 void gemm(int m, int n, int k, const float* a, const float* b, float* c, bool accumulate = false);
+
+// convmotion parallelizes over its own threads; OpenBLAS's threads would oversubscribe the
+// cores, so the first Forecaster sets OpenBLAS to one thread (process-wide, once).
+void use_single_threaded_blas();
 
 // y[M x N] = leaky_relu(y + bias) with bias broadcast over rows; bias may be null.
 void bias_leaky_relu(float* y, int m, int n, const float* bias, float slope);

@@ -1,0 +1,380 @@
+#include "incremental.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace convmotion {
+namespace {
+
+// Floats of im2col patches one GEMM call may take (1 MiB): big enough for efficient GEMMs,
+// small enough to stay in L2. A single output row over the whole batch may exceed it.
+constexpr size_t kColBudgetFloats = size_t{1} << 18;
+
+int64_t ring_index(int64_t key, int capacity) {
+  const int64_t r = key % capacity;
+  return r < 0 ? r + capacity : r;
+}
+
+}  // namespace
+
+EncoderPlan make_encoder_plan(const ConvEncoder& enc) {
+  EncoderPlan p;
+  for (int l = 0; l < 3; ++l) {
+    const kernels::ConvShape& s = enc.conv[l];
+    std::vector<RowPlan>& rows = p.layers[l];
+    rows.resize(static_cast<size_t>(s.out_t));
+    for (int r = 0; r < s.out_t; ++r) {
+      RowPlan& row = rows[r];
+      row.interior = true;
+      row.rf_end = -1;
+      for (int j = 0; j < s.kernel_t; ++j) {
+        const int t = r * s.stride_t - s.pad_t + j;
+        const bool inside = t >= 0 && t < s.in_t;
+        row.inputs.push_back(inside ? t : -1);
+        if (!inside) {
+          row.interior = false;
+          continue;
+        }
+        if (l == 0) {
+          row.rf_end = std::max(row.rf_end, t);
+        } else {
+          const RowPlan& below = p.layers[l - 1][t];
+          row.interior = row.interior && below.interior;
+          row.rf_end = std::max(row.rf_end, below.rf_end);
+        }
+      }
+      if (row.interior) row.offset = (l == 0) ? row.inputs[0] : p.layers[l - 1][row.inputs[0]].offset;
+    }
+    p.period[l] = (l == 0 ? 1 : p.period[l - 1]) * s.stride_t;
+  }
+  // Only rows that reach the fully connected layer are needed (with `valid` padding the last
+  // rows of a layer may be dropped by the next one).
+  for (RowPlan& row : p.layers[2]) row.needed = true;
+  for (int l = 2; l > 0; --l)
+    for (const RowPlan& row : p.layers[l])
+      if (row.needed)
+        for (int t : row.inputs)
+          if (t >= 0) p.layers[l - 1][t].needed = true;
+  for (int l = 0; l < 3; ++l) {
+    p.min_offset[l] = 1 << 30;
+    p.max_offset[l] = 0;
+    for (RowPlan& row : p.layers[l]) {
+      if (!row.needed) continue;
+      if (row.interior) {
+        p.span[l] = row.rf_end - row.offset;  // the same for every interior row of a layer
+        p.min_offset[l] = std::min(p.min_offset[l], row.offset);
+        p.max_offset[l] = std::max(p.max_offset[l], row.offset);
+      } else {
+        row.edge_index = p.edge_rows[l]++;
+      }
+    }
+    if (p.min_offset[l] > p.max_offset[l]) p.min_offset[l] = p.max_offset[l] = 0;
+  }
+  p.last_frame_read = 0;
+  for (const RowPlan& row : p.layers[2]) p.last_frame_read = std::max(p.last_frame_read, row.rf_end);
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------
+
+FrameStore::FrameStore(int dim, int max_batch, int observed_capacity, int predicted_capacity)
+    : dim_(dim),
+      max_batch_(max_batch),
+      observed_cap_(observed_capacity),
+      predicted_cap_(predicted_capacity),
+      observed_data_(static_cast<size_t>(observed_capacity) * max_batch * dim),
+      predicted_data_(static_cast<size_t>(predicted_capacity) * max_batch * dim) {}
+
+float* FrameStore::observed_frame(int64_t abs, int b) {
+  return observed_data_.data() + (ring_index(abs, observed_cap_) * max_batch_ + b) * dim_;
+}
+
+float* FrameStore::predicted_frame(int64_t abs, int b) {
+  return predicted_data_.data() + (ring_index(abs, predicted_cap_) * max_batch_ + b) * dim_;
+}
+
+const float* FrameStore::frame(int64_t abs, int b) const {
+  return abs < observed_ ? const_cast<FrameStore*>(this)->observed_frame(abs, b)
+                         : const_cast<FrameStore*>(this)->predicted_frame(abs, b);
+}
+
+// ---------------------------------------------------------------------------------------
+
+EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows)
+    : enc_(enc), plan_(make_encoder_plan(enc)), slope_(slope), max_batch_(max_batch), max_windows_(max_windows) {
+  size_t col_floats = kColBudgetFloats, out_floats = 0, work = 0;
+  for (int l = 0; l < 3; ++l) {
+    const kernels::ConvShape& s = enc.conv[l];
+    row_floats_[l] = s.out_w * s.out_c;
+    const int range = plan_.max_offset[l] - plan_.min_offset[l] + 1;
+    // Persistent rows must survive until the window has slid past them (frames + a period);
+    // ephemeral ones only across one block.
+    persistent_[l].capacity = enc.frames + 2 * plan_.period[l] + max_windows + 1;
+    ephemeral_[l].capacity = range + max_windows + 1;
+    for (Ring* ring : {&persistent_[l], &ephemeral_[l]}) {
+      ring->data.resize(static_cast<size_t>(ring->capacity) * max_batch * row_floats_[l]);
+      ring->key.assign(static_cast<size_t>(ring->capacity), -1);
+    }
+    edges_[l].resize(static_cast<size_t>(max_windows) * plan_.edge_rows[l] * max_batch * row_floats_[l]);
+    const size_t pair_floats = static_cast<size_t>(s.out_w) * s.patch();
+    col_floats = std::max(col_floats, pair_floats);
+    work = std::max(work, static_cast<size_t>(max_windows) * s.out_t);
+  }
+  for (int l = 0; l < 3; ++l) {
+    const kernels::ConvShape& s = enc.conv[l];
+    const size_t max_pairs = static_cast<size_t>(max_windows) * s.out_t * max_batch;
+    const size_t pairs = std::min(max_pairs, col_floats / (static_cast<size_t>(s.out_w) * s.patch()));
+    out_floats = std::max(out_floats, pairs * row_floats_[l]);
+  }
+  col_.resize(col_floats);
+  out_.resize(out_floats);
+  fc_in_.resize(static_cast<size_t>(max_windows) * max_batch * enc.fc.in);
+  work_.reserve(work);
+}
+
+void EncoderCache::forget_all() {
+  for (int l = 0; l < 3; ++l) {
+    std::fill(persistent_[l].key.begin(), persistent_[l].key.end(), -1);
+    std::fill(ephemeral_[l].key.begin(), ephemeral_[l].key.end(), -1);
+  }
+}
+
+void EncoderCache::forget_predictions() {
+  for (int l = 0; l < 3; ++l) std::fill(ephemeral_[l].key.begin(), ephemeral_[l].key.end(), -1);
+}
+
+size_t EncoderCache::bytes() const {
+  size_t n = col_.size() + out_.size() + fc_in_.size();
+  for (int l = 0; l < 3; ++l) n += persistent_[l].data.size() + ephemeral_[l].data.size() + edges_[l].size();
+  return n * sizeof(float);
+}
+
+const float* EncoderCache::row_of(int layer, const int64_t* starts, int window, int row, int b) const {
+  const RowPlan& p = plan_.layers[layer][row];
+  if (!p.interior)
+    return edges_[layer].data() +
+           ((static_cast<size_t>(window) * plan_.edge_rows[layer] + p.edge_index) * max_batch_ + b) * row_floats_[layer];
+  const int64_t key = starts[window] + p.offset;
+  const Ring& ring = (key + plan_.span[layer] < observed_) ? persistent_[layer] : ephemeral_[layer];
+  return ring.data.data() + (ring_index(key, ring.capacity) * max_batch_ + b) * row_floats_[layer];
+}
+
+const float* EncoderCache::input_row(const FrameStore& frames, int layer, const int64_t* starts, int window, int t,
+                                     int b) const {
+  if (t < 0) return nullptr;
+  if (layer == 0) return frames.frame(starts[window] + t, b);
+  return row_of(layer - 1, starts, window, t, b);
+}
+
+void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t* starts, int n, int batch) {
+  const kernels::ConvShape& s = enc_.conv[layer];
+  const std::vector<RowPlan>& rows = plan_.layers[layer];
+  const size_t rf = static_cast<size_t>(row_floats_[layer]);
+
+  // Which rows of these windows are not cached yet. A key is claimed as soon as it is
+  // listed, so a row shared by two windows of the block is computed once.
+  work_.clear();
+  for (int i = 0; i < n; ++i)
+    for (int r = 0; r < s.out_t; ++r) {
+      const RowPlan& p = rows[r];
+      if (!p.needed) continue;
+      if (!p.interior) {
+        work_.push_back({i, r, const_cast<float*>(row_of(layer, starts, i, r, 0))});
+        continue;
+      }
+      const int64_t key = starts[i] + p.offset;
+      Ring& ring = (key + plan_.span[layer] < observed_) ? persistent_[layer] : ephemeral_[layer];
+      const int64_t idx = ring_index(key, ring.capacity);
+      if (ring.key[idx] == key) continue;
+      ring.key[idx] = key;
+      work_.push_back({i, r, ring.data.data() + idx * max_batch_ * rf});
+    }
+  rows_computed_ += static_cast<int64_t>(work_.size());
+
+  // Unfold, multiply and scatter in chunks of (row, sequence) pairs that fit col_.
+  const size_t pair_floats = static_cast<size_t>(s.out_w) * s.patch();
+  const size_t total = work_.size() * batch;
+  const size_t per_chunk = std::max<size_t>(1, std::min(col_.size() / pair_floats, out_.size() / rf));
+  constexpr int kMaxKernelT = 64;
+  const float* in_rows[kMaxKernelT];
+  for (size_t first = 0; first < total; first += per_chunk) {
+    const size_t last = std::min(total, first + per_chunk);
+    for (size_t q = first; q < last; ++q) {
+      const Work& w = work_[q / batch];
+      const int b = static_cast<int>(q % batch);
+      const RowPlan& p = rows[w.row];
+      for (int j = 0; j < s.kernel_t; ++j) in_rows[j] = input_row(frames, layer, starts, w.window, p.inputs[j], b);
+      kernels::im2col_row(s, in_rows, col_.data() + (q - first) * pair_floats);
+    }
+    const int m = static_cast<int>((last - first) * s.out_w);
+    kernels::packed_gemm(m, col_.data(), s.patch(), enc_.conv_weight[layer], out_.data(), s.out_c, false);
+    kernels::bias_leaky_relu(out_.data(), m, s.out_c, nullptr, slope_);
+    for (size_t q = first; q < last; ++q) {
+      const Work& w = work_[q / batch];
+      const int b = static_cast<int>(q % batch);
+      std::memcpy(w.dest + b * rf, out_.data() + (q - first) * rf, rf * sizeof(float));
+    }
+  }
+}
+
+void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out) {
+  observed_ = frames.observed();
+  for (int l = 0; l < 3; ++l) run_layer(frames, l, starts, n, batch);
+  // Flatten: the rows of the last layer side by side, in the (time, dim, channel) order the
+  // packed FC weights expect.
+  const int rows = enc_.conv[2].out_t;
+  const size_t rf = static_cast<size_t>(row_floats_[2]);
+  for (int i = 0; i < n; ++i)
+    for (int b = 0; b < batch; ++b) {
+      float* dst = fc_in_.data() + (static_cast<size_t>(i) * batch + b) * enc_.fc.in;
+      for (int r = 0; r < rows; ++r) std::memcpy(dst + r * rf, row_of(2, starts, i, r, b), rf * sizeof(float));
+    }
+  kernels::packed_gemm(n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false);
+  kernels::add_bias(out, n * batch, enc_.fc.out, enc_.fc.bias.data());
+}
+
+// ---------------------------------------------------------------------------------------
+
+namespace {
+
+// Windows encoded together: z_short of window s reads frames up to last_frame_read of the
+// window, so the next `window - last_frame_read` windows only need frames already known.
+int block_size(const Model::Impl& m) {
+  return std::max(1, m.config.window - make_encoder_plan(m.short_encoder).last_frame_read);
+}
+
+}  // namespace
+
+ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch)
+    : m_(model),
+      max_batch_(max_batch),
+      block_(block_size(model)),
+      frames_(model.config.input_dim, max_batch, model.config.seed_length, model.config.window + block_ + 1),
+      long_(model.long_encoder, model.config.leaky_slope, max_batch, 1),
+      short_(model.short_encoder, model.config.leaky_slope, max_batch, block_) {
+  const Config& c = m_.config;
+  const size_t b = static_cast<size_t>(max_batch);
+  z_long_.resize(b * m_.long_encoder.fc.out);
+  z_short_.resize(block_ * b * c.hidden);
+  decoder_base_.resize(b * c.decoder_hidden);
+  decoder_h_.resize(block_ * b * c.decoder_hidden);
+  x_hat_.resize(block_ * b * c.input_dim);
+  starts_.resize(static_cast<size_t>(block_));
+}
+
+size_t ForecastEngine::bytes() const {
+  return frames_.bytes() + long_.bytes() + short_.bytes() +
+         (z_long_.size() + z_short_.size() + decoder_base_.size() + decoder_h_.size() + x_hat_.size()) * sizeof(float);
+}
+
+void ForecastEngine::normalize(const float* raw, float* out) const {
+  const Normalizer& n = m_.norm;
+  for (size_t j = 0; j < n.dims.size(); ++j) {
+    const int d = n.dims[j];
+    out[j] = (raw[d] - n.mean[d]) / n.std[d];
+  }
+}
+
+void ForecastEngine::denormalize(const float* x, float* raw) const {
+  const Normalizer& n = m_.norm;
+  std::copy(n.mean.begin(), n.mean.end(), raw);
+  for (size_t j = 0; j < n.dims.size(); ++j) {
+    const int d = n.dims[j];
+    raw[d] = x[j] * n.std[d] + n.mean[d];
+  }
+}
+
+void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw_out) {
+  const Config& c = m_.config;
+  const int D = c.input_dim, H = c.hidden, dec = c.decoder_hidden;
+
+  // z_long (and the class logits past `hidden`), once per forecast; fc1's z_long half
+  // and bias are the same for every step.
+  starts_[0] = first_frame;
+  long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
+  const int zl = m_.long_encoder.fc.out;
+  kernels::packed_gemm(batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false);
+  kernels::add_bias(decoder_base_.data(), batch, dec, m_.decoder_fc1_long.bias.data());
+
+  const int64_t first_window = first_frame + c.seed_length - c.window;
+  const int64_t first_predicted = first_frame + c.seed_length;
+  const size_t out_stride = static_cast<size_t>(horizon) * c.raw_dim;
+  for (int step = 0; step < horizon;) {
+    const int n = std::min(block_, horizon - step);
+    for (int i = 0; i < n; ++i) starts_[i] = first_window + step + i;
+    short_.encode(frames_, starts_.data(), n, batch, z_short_.data());
+    // h = leaky_relu(fc1(concat(z_long, z_short))), x_hat = fc2(h) + last frame.
+    for (int i = 0; i < n; ++i)
+      std::memcpy(decoder_h_.data() + static_cast<size_t>(i) * batch * dec, decoder_base_.data(),
+                  sizeof(float) * batch * dec);
+    kernels::packed_gemm(n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
+                         /*accumulate=*/true);
+    kernels::bias_leaky_relu(decoder_h_.data(), n * batch, dec, nullptr, c.leaky_slope);
+    kernels::packed_gemm(n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false);
+    kernels::add_bias(x_hat_.data(), n * batch, D, m_.decoder_fc2.bias.data());
+    // The residual chains the block's frames in order: frame t = decoder(t) + frame t-1.
+    for (int i = 0; i < n; ++i) {
+      const int64_t abs = first_predicted + step + i;
+      for (int b = 0; b < batch; ++b) {
+        float* x = x_hat_.data() + (static_cast<size_t>(i) * batch + b) * D;
+        const float* last = frames_.frame(abs - 1, b);
+        for (int j = 0; j < D; ++j) x[j] += last[j];
+        std::memcpy(frames_.predicted_frame(abs, b), x, sizeof(float) * D);
+        denormalize(x, raw_out + b * out_stride + static_cast<size_t>(step + i) * c.raw_dim);
+      }
+    }
+    step += n;
+  }
+}
+
+void ForecastEngine::forecast(const float* raw_seeds, int batch, int horizon, float* raw_out) {
+  const Config& c = m_.config;
+  frames_.set_observed(c.seed_length);
+  for (int b = 0; b < batch; ++b)
+    for (int t = 0; t < c.seed_length; ++t)
+      normalize(raw_seeds + (static_cast<size_t>(b) * c.seed_length + t) * c.raw_dim, frames_.observed_frame(t, b));
+  long_.forget_all();
+  short_.forget_all();
+  run(0, batch, horizon, raw_out);
+}
+
+void ForecastEngine::classify(const float* raw_seeds, int batch, float* probabilities) {
+  const Config& c = m_.config;
+  const int k = static_cast<int>(c.classes.size());
+  frames_.set_observed(c.seed_length);
+  for (int b = 0; b < batch; ++b)
+    for (int t = 0; t < c.long_frames; ++t)
+      normalize(raw_seeds + (static_cast<size_t>(b) * c.seed_length + t) * c.raw_dim, frames_.observed_frame(t, b));
+  long_.forget_all();
+  starts_[0] = 0;
+  long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
+  for (int b = 0; b < batch; ++b) {
+    const float* logits = z_long_.data() + static_cast<size_t>(b) * m_.long_encoder.fc.out + c.hidden;
+    float* p = probabilities + static_cast<size_t>(b) * k;
+    const float top = *std::max_element(logits, logits + k);
+    double sum = 0.0;
+    for (int i = 0; i < k; ++i) sum += (p[i] = std::exp(logits[i] - top));
+    for (int i = 0; i < k; ++i) p[i] = static_cast<float>(p[i] / sum);
+  }
+}
+
+void ForecastEngine::push(const float* raw_frame) {
+  const int64_t abs = frames_.observed();
+  normalize(raw_frame, frames_.observed_frame(abs, 0));
+  frames_.set_observed(abs + 1);
+}
+
+void ForecastEngine::reset() {
+  frames_.set_observed(0);
+  long_.forget_all();
+  short_.forget_all();
+}
+
+void ForecastEngine::forecast_stream(int horizon, float* raw_out) {
+  long_.forget_predictions();
+  short_.forget_predictions();
+  run(frames_.observed() - m_.config.seed_length, 1, horizon, raw_out);
+}
+
+}  // namespace convmotion

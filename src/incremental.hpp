@@ -1,0 +1,142 @@
+// Exact incremental inference (SPEC section 1, last paragraph).
+//
+// A conv row of an encoder is a function of the frames under its receptive field. Rows that
+// touch no zero padding ("interior" rows) are keyed by the absolute index of their first
+// frame: two windows that share a key share the row, so it is computed once and kept in a
+// ring. Rows that touch padding ("edge" rows, `same` mode only) depend on where the window
+// ends and are recomputed for every window.
+//
+// Rows whose receptive field holds only observed frames (the seed, or frames pushed to a
+// stream) are kept across forecasts in a persistent ring; rows that read predicted frames
+// live in an ephemeral ring that every forecast starts empty.
+//
+// Because z_short of window s reads only the frames up to its receptive field's end R, the
+// next window - R windows can be encoded together in one batched GEMM per layer (a "block"):
+// weights are streamed once per block instead of once per step.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "model_impl.hpp"
+
+namespace convmotion {
+
+struct RowPlan {
+  bool needed = false;    // contributes to the encoder output
+  bool interior = false;  // touches no padding at any depth
+  int offset = 0;         // first frame of the receptive field, relative to the window start
+  int rf_end = 0;         // last frame of the receptive field, relative to the window start
+  int edge_index = -1;    // slot among this layer's edge rows, -1 for interior rows
+  std::vector<int> inputs;  // kernel_t input rows of the layer below, -1 for padding
+};
+
+struct EncoderPlan {
+  std::array<std::vector<RowPlan>, 3> layers;
+  std::array<int, 3> edge_rows{};  // number of edge rows per layer
+  std::array<int, 3> span{};       // rf_end - offset of interior rows, per layer
+  std::array<int, 3> period{};     // frames between consecutive rows (product of strides)
+  std::array<int, 3> min_offset{}, max_offset{};
+  int last_frame_read = 0;  // largest rf_end over the rows the output reads
+};
+
+EncoderPlan make_encoder_plan(const ConvEncoder& enc);
+
+// Normalized frames by absolute index, for `batch` sequences: observed frames (seed or
+// pushed) below `observed`, the current forecast's predictions from there on.
+class FrameStore {
+ public:
+  FrameStore(int dim, int max_batch, int observed_capacity, int predicted_capacity);
+  int64_t observed() const { return observed_; }
+  void set_observed(int64_t n) { observed_ = n; }
+  float* observed_frame(int64_t abs, int b);
+  float* predicted_frame(int64_t abs, int b);
+  const float* frame(int64_t abs, int b) const;
+  size_t bytes() const { return (observed_data_.size() + predicted_data_.size()) * sizeof(float); }
+
+ private:
+  int dim_, max_batch_, observed_cap_, predicted_cap_;
+  int64_t observed_ = 0;
+  std::vector<float> observed_data_, predicted_data_;
+};
+
+class EncoderCache {
+ public:
+  EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows);
+  void forget_all();         // new, unrelated frames (a new seed)
+  void forget_predictions();  // a new forecast over the same observed frames
+  // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
+  // out[(i * batch + b) * fc.out ...].
+  void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out);
+  size_t bytes() const;
+  int64_t rows_computed() const { return rows_computed_; }  // conv rows, summed over layers
+
+ private:
+  struct Ring {
+    int capacity = 0;
+    std::vector<float> data;     // capacity x max_batch x row_floats
+    std::vector<int64_t> key;    // -1: empty
+  };
+  struct Work {
+    int window, row;
+    float* dest;  // row data of sequence 0; sequence b at dest + b * row_stride
+  };
+
+  float* slot(Ring& ring, int layer, int64_t key);
+  const float* row_of(int layer, const int64_t* starts, int window, int row, int b) const;
+  const float* input_row(const FrameStore& frames, int layer, const int64_t* starts, int window, int t, int b) const;
+  void run_layer(const FrameStore& frames, int layer, const int64_t* starts, int n, int batch);
+
+  const ConvEncoder& enc_;
+  EncoderPlan plan_;
+  float slope_;
+  int max_batch_, max_windows_;
+  std::array<int, 3> row_floats_{};
+  std::array<Ring, 3> persistent_, ephemeral_;
+  std::array<std::vector<float>, 3> edges_;  // max_windows x edge_rows x max_batch x row_floats
+  std::vector<Work> work_;
+  std::vector<float> col_, out_, fc_in_;
+  int64_t observed_ = 0;  // frames.observed() of the current encode()
+  int64_t rows_computed_ = 0;
+};
+
+// One worker's forecasting machinery for up to max_batch sequences: frame store, encoder
+// caches and decoder scratch. Forecaster owns one per thread; StreamingForecaster owns one.
+class ForecastEngine {
+ public:
+  ForecastEngine(const Model::Impl& model, int max_batch);
+
+  // Forecaster: fresh seeds (raw), batch <= max_batch.
+  void forecast(const float* raw_seeds, int batch, int horizon, float* raw_out);
+  void classify(const float* raw_seeds, int batch, float* probabilities);
+
+  // Streaming (batch 1): append an observed raw frame; forecast from the last seed_length.
+  void push(const float* raw_frame);
+  void reset();
+  int64_t pushed() const { return frames_.observed(); }
+  void forecast_stream(int horizon, float* raw_out);
+
+  size_t bytes() const;
+  int block() const { return block_; }
+  const Model::Impl& model() const { return m_; }
+  int64_t rows_computed() const { return long_.rows_computed() + short_.rows_computed(); }
+
+ private:
+  void run(int64_t first_frame, int batch, int horizon, float* raw_out);
+  void normalize(const float* raw, float* out) const;
+  void denormalize(const float* x, float* raw) const;
+
+  const Model::Impl& m_;
+  int max_batch_, block_;
+  FrameStore frames_;
+  EncoderCache long_, short_;
+  std::vector<float> z_long_, z_short_, decoder_base_, decoder_h_, x_hat_;
+  std::vector<int64_t> starts_;
+};
+
+// The plain forward pass, every window encoded from scratch: the reference the
+// incremental engine is tested against. Allocates; not for production use.
+void reference_forecast(const Model::Impl& model, const float* raw_seeds, int batch, int horizon, float* raw_out);
+
+}  // namespace convmotion

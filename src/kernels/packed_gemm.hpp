@@ -1,0 +1,38 @@
+// The engine's GEMM: C[M x N] (+)= A[M x K] * B[K x N] with B packed once, at load time,
+// into panels of 16 columns (one AVX-512 register): panel p holds B[k][16p .. 16p+16) for
+// k = 0..K-1 contiguously, zero-padded past N.
+//
+// Every element of C is one fused multiply-add chain over k = 0, 1, ..., K-1, whatever M is
+// and whichever rows or panels a call covers. That makes results independent of the batch
+// size, of how work is split between threads, and of cache blocking; OpenBLAS, by contrast,
+// picks different kernels for different sizes. Small M (one forecast step) is the common
+// case here, so rows are processed in groups of up to six against two panels at a time.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace convmotion::kernels {
+
+constexpr int kPanel = 16;
+
+struct PackedMatrix {
+  int k = 0, n = 0;
+  std::vector<float> data;  // panels() x k x kPanel
+  int panels() const { return (n + kPanel - 1) / kPanel; }
+};
+
+// b is K x N row-major.
+PackedMatrix pack_b(const float* b, int k, int n);
+
+// C rows [0, m) and panels [panel_begin, panel_end) of C = A * B (+ C when accumulate).
+// lda and ldc are row strides in floats.
+void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
+                 int panel_begin = 0, int panel_end = -1);
+
+// The portable kernel, same arithmetic as the vector one (for tests and CPUs without
+// AVX-512).
+void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
+                         int panel_begin, int panel_end);
+
+}  // namespace convmotion::kernels

@@ -1,0 +1,94 @@
+// The plain forward pass of SPEC section 1, every window encoded from scratch, top to bottom:
+//   z_long, logits = LongTermEncoder(X[0 .. long_frames))            once per forecast
+//   window         = X[seed_length - window .. seed_length)
+//   repeat H times:
+//     z_short = ShortTermEncoder(window)
+//     h       = leaky_relu(fc1(concat(z_long, z_short)))
+//     x_hat   = fc2(h) + window[last]                                 residual
+//     window  = window[1..] + x_hat
+// The incremental engine (incremental.cpp) must equal it; tests hold them side by side.
+#include <cstring>
+
+#include "incremental.hpp"
+
+namespace convmotion {
+namespace {
+
+// The packed weights back in plain K x N row-major form, for cblas_sgemm.
+std::vector<float> unpack(const kernels::PackedMatrix& p) {
+  std::vector<float> b(static_cast<size_t>(p.k) * p.n);
+  for (int k = 0; k < p.k; ++k)
+    for (int j = 0; j < p.n; ++j)
+      b[static_cast<size_t>(k) * p.n + j] = p.data[(static_cast<size_t>(j / kernels::kPanel) * p.k + k) * kernels::kPanel + j % kernels::kPanel];
+  return b;
+}
+
+// CEM forward for `batch` sequences; sequence b starts at x + b * x_stride.
+std::vector<float> encode(const ConvEncoder& enc, float slope, const float* x, size_t x_stride, int batch) {
+  std::vector<float> in(x, x + x_stride * batch), col, y;
+  size_t in_stride = x_stride;
+  for (int l = 0; l < 3; ++l) {
+    const kernels::ConvShape& s = enc.conv[l];
+    const size_t positions = static_cast<size_t>(s.positions());
+    col.assign(batch * positions * s.patch(), 0.f);
+    for (int b = 0; b < batch; ++b)
+      kernels::im2col(s, in.data() + b * in_stride, 0, s.out_t, col.data() + b * positions * s.patch());
+    y.assign(batch * positions * s.out_c, 0.f);
+    kernels::gemm(batch * s.positions(), s.out_c, s.patch(), col.data(), unpack(enc.conv_weight[l]).data(), y.data());
+    kernels::bias_leaky_relu(y.data(), batch * s.positions(), s.out_c, nullptr, slope);
+    in.swap(y);
+    in_stride = positions * s.out_c;
+  }
+  std::vector<float> out(static_cast<size_t>(batch) * enc.fc.out);
+  kernels::gemm(batch, enc.fc.out, enc.fc.in, in.data(), unpack(enc.fc.weight).data(), out.data());
+  kernels::add_bias(out.data(), batch, enc.fc.out, enc.fc.bias.data());
+  return out;
+}
+
+}  // namespace
+
+void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch, int horizon, float* raw_out) {
+  const Config& c = m.config;
+  const Normalizer& norm = m.norm;
+  const int D = c.input_dim;
+  std::vector<float> seed(static_cast<size_t>(batch) * c.seed_length * D);
+  for (size_t f = 0; f < static_cast<size_t>(batch) * c.seed_length; ++f)
+    for (int j = 0; j < D; ++j) {
+      const int d = norm.dims[j];
+      seed[f * D + j] = (raw_seeds[f * c.raw_dim + d] - norm.mean[d]) / norm.std[d];
+    }
+  const size_t seed_stride = static_cast<size_t>(c.seed_length) * D;
+  const std::vector<float> z_long = encode(m.long_encoder, c.leaky_slope, seed.data(), seed_stride, batch);
+
+  const size_t window_stride = static_cast<size_t>(c.window) * D;
+  std::vector<float> window(batch * window_stride);
+  for (int b = 0; b < batch; ++b)
+    std::memcpy(window.data() + b * window_stride, seed.data() + b * seed_stride + (c.seed_length - c.window) * D,
+                window_stride * sizeof(float));
+  std::vector<float> h(static_cast<size_t>(batch) * c.decoder_hidden), x(static_cast<size_t>(batch) * D);
+  for (int step = 0; step < horizon; ++step) {
+    const std::vector<float> z_short = encode(m.short_encoder, c.leaky_slope, window.data(), window_stride, batch);
+    for (int b = 0; b < batch; ++b) {
+      // fc1 over concat(z_long, z_short), written out as the two halves.
+      kernels::gemm(1, c.decoder_hidden, c.hidden, z_long.data() + static_cast<size_t>(b) * m.long_encoder.fc.out,
+                    unpack(m.decoder_fc1_long.weight).data(), h.data() + static_cast<size_t>(b) * c.decoder_hidden);
+    }
+    kernels::gemm(batch, c.decoder_hidden, c.hidden, z_short.data(), unpack(m.decoder_fc1_short.weight).data(), h.data(),
+                  /*accumulate=*/true);
+    kernels::bias_leaky_relu(h.data(), batch, c.decoder_hidden, m.decoder_fc1_long.bias.data(), c.leaky_slope);
+    kernels::gemm(batch, D, c.decoder_hidden, h.data(), unpack(m.decoder_fc2.weight).data(), x.data());
+    kernels::add_bias(x.data(), batch, D, m.decoder_fc2.bias.data());
+    for (int b = 0; b < batch; ++b) {
+      float* win = window.data() + b * window_stride;
+      float* xb = x.data() + static_cast<size_t>(b) * D;
+      for (int j = 0; j < D; ++j) xb[j] += win[window_stride - D + j];
+      std::memmove(win, win + D, (window_stride - D) * sizeof(float));
+      std::memcpy(win + window_stride - D, xb, D * sizeof(float));
+      float* raw = raw_out + (static_cast<size_t>(b) * horizon + step) * c.raw_dim;
+      std::copy(norm.mean.begin(), norm.mean.end(), raw);
+      for (int j = 0; j < D; ++j) raw[norm.dims[j]] = xb[j] * norm.std[norm.dims[j]] + norm.mean[norm.dims[j]];
+    }
+  }
+}
+
+}  // namespace convmotion

@@ -1,0 +1,217 @@
+// The incremental engine (row reuse, blocks of windows, streaming) against the plain
+// forward pass that encodes every window from scratch.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "convmotion/convmotion.hpp"
+#include "incremental.hpp"
+#include "safetensors.hpp"
+#include "testing.hpp"
+
+namespace convmotion {
+namespace {
+
+double worst_relative(const std::vector<float>& got, const std::vector<float>& want) {
+  EXPECT_EQ(got.size(), want.size());
+  double worst = 0.0;
+  for (size_t i = 0; i < got.size() && i < want.size(); ++i)
+    worst = std::max(worst, std::abs(double(got[i]) - want[i]) / std::max(1.0, std::abs(double(want[i]))));
+  return worst;
+}
+
+std::shared_ptr<const Model> load_json_model(const nlohmann::json& config, const testing::TempDir& dir,
+                                             uint32_t seed = 3) {
+  const std::string path = dir.path("model.safetensors");
+  testing::write_bytes(path, testing::serialize(testing::random_model(config, seed)));
+  return Model::load(path);
+}
+
+// Seeds as smooth curves around the model's mean, so forecasts stay in a sane range.
+std::vector<float> smooth_seeds(const Model& m, int batch, uint32_t seed) {
+  const Config& c = m.config();
+  const auto phase = testing::random_floats(static_cast<size_t>(batch) * c.raw_dim, seed, 0.f, 6.f);
+  std::vector<float> s(static_cast<size_t>(batch) * c.seed_length * c.raw_dim);
+  for (int b = 0; b < batch; ++b)
+    for (int t = 0; t < c.seed_length; ++t)
+      for (int d = 0; d < c.raw_dim; ++d)
+        s[(static_cast<size_t>(b) * c.seed_length + t) * c.raw_dim + d] =
+            0.5f * std::sin(0.15f * t + phase[static_cast<size_t>(b) * c.raw_dim + d]);
+  return s;
+}
+
+std::vector<float> reference(const Model& m, const std::vector<float>& seeds, int batch, int horizon) {
+  std::vector<float> out(static_cast<size_t>(batch) * horizon * m.config().raw_dim);
+  reference_forecast(m.impl(), seeds.data(), batch, horizon, out.data());
+  return out;
+}
+
+void expect_engine_equals_reference(const std::shared_ptr<const Model>& model, int batch, int max_horizon,
+                                    const char* what) {
+  const std::vector<float> seeds = smooth_seeds(*model, batch, 17);
+  Forecaster forecaster(model, batch, 1);
+  for (int h : {1, 2, 3, 4, 5, 6, 7, 9, 13, 25, 33, max_horizon}) {
+    if (h > max_horizon) continue;
+    const std::vector<float> want = reference(*model, seeds, batch, h);
+    const double err = worst_relative(forecaster.forecast(seeds, batch, h), want);
+    double peak = 0.0;
+    for (float v : want) peak = std::max(peak, double(std::abs(v)));
+    EXPECT_LT(err, 1e-5) << what << " horizon " << h << " (max |forecast| " << peak << ")";
+  }
+}
+
+TEST(Incremental, EqualsPlainPathOnEveryFixtureUpToHorizon100) {
+  for (const char* name : {"valid_d45", "same_d24", "same_odd", "valid_odd"}) {
+    const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/" + name + ".safetensors");
+    const SafetensorsFile cases =
+        SafetensorsFile::read(std::string(CONVMOTION_FIXTURES_DIR) + "/" + name + ".cases.safetensors");
+    const std::vector<float> seeds = cases.f32("seeds");
+    const int batch = static_cast<int>(cases.entry("seeds").shape[0]);
+    Forecaster forecaster(model, batch, 1);
+    double worst = 0.0;
+    for (int h : {1, 2, 5, 8, 17, 60, 100}) {
+      const double err = worst_relative(forecaster.forecast(seeds, batch, h), reference(*model, seeds, batch, h));
+      worst = std::max(worst, err);
+      EXPECT_LT(err, 1e-5) << name << " horizon " << h;
+    }
+    std::printf("[ incremental ] %s: worst relative difference to the plain path: %.3g\n", name, worst);
+  }
+}
+
+TEST(Incremental, EqualsPlainPathForOtherGeometries) {
+  testing::TempDir dir;
+  struct Case {
+    const char* what;
+    nlohmann::json patch;
+    int max_horizon = 70;
+  };
+  const Case cases[] = {
+      {"valid, odd window", {{"window", 15}, {"long_frames", 33}, {"seed_length", 41}}},
+      {"same, odd window", {{"padding", "same"}, {"window", 13}, {"long_frames", 27}, {"seed_length", 30}}},
+      {"same, window == seed", {{"padding", "same"}, {"window", 30}, {"long_frames", 30}, {"seed_length", 30}}},
+      {"same, kernel 3 stride 2 (padding before)", {{"padding", "same"}, {"kernel", {3, 5}}, {"window", 17}}},
+      // This random model diverges (|x| > 1000 by frame 70, where rounding differences grow
+      // past 1e-5): compare while it is still sane.
+      {"valid, kernel 3 stride 1", {{"kernel", {3, 7}}, {"stride", {1, 2}}, {"window", 12}}, 40},
+      {"valid, kernel 2 stride 3", {{"kernel", {2, 7}}, {"stride", {3, 2}}, {"window", 40}}},
+      {"same, tiny window", {{"padding", "same"}, {"window", 1}, {"long_frames", 1}, {"seed_length", 2}}},
+  };
+  for (const Case& c : cases) {
+    nlohmann::json config = testing::small_config(c.patch.value("padding", "valid") == "same");
+    for (auto it = c.patch.begin(); it != c.patch.end(); ++it) config[it.key()] = it.value();
+    const auto model = load_json_model(config, dir);
+    expect_engine_equals_reference(model, 3, c.max_horizon, c.what);
+  }
+}
+
+TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
+  // CMU-shaped geometry (D = 70, valid, 50/49/20) with few channels: the engine must compute
+  // far fewer conv rows than encoding every window.
+  testing::TempDir dir;
+  nlohmann::json config = testing::small_config(false);
+  config["raw_dim"] = 117;
+  config["input_dim"] = 70;
+  const auto model = load_json_model(config, dir);
+  ForecastEngine engine(model->impl(), 1);
+  EXPECT_EQ(engine.block(), 5);  // z_short reads frames 0..15 of the 20-frame window
+  const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
+  std::vector<float> out(25 * 117);
+  engine.forecast(seeds.data(), 1, 25, out.data());
+  // Plain: long 24 + 12 + 6 rows, short 25 x (10 + 5 + 2) rows.
+  const int64_t plain = 42 + 25 * 17;
+  std::printf("[ incremental ] CMU geometry, 25 frames: %lld conv rows computed vs %lld plain\n",
+              static_cast<long long>(engine.rows_computed()), static_cast<long long>(plain));
+  EXPECT_LT(engine.rows_computed(), plain / 3);
+}
+
+TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
+  const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/valid_d45.safetensors");
+  const int batch = 7;
+  const std::vector<float> seeds = smooth_seeds(*model, batch, 9);
+  Forecaster one(model, batch, 1);
+  const std::vector<float> want = one.forecast(seeds, batch, 30);
+  for (int threads : {2, 3, 8}) {
+    Forecaster many(model, batch, threads);
+    EXPECT_EQ(many.forecast(seeds, batch, 30), want) << threads << " threads";
+  }
+  Forecaster small(model, 2, 2);  // batch larger than max_batch: chunks of 2 over 2 threads
+  EXPECT_EQ(small.forecast(seeds, batch, 30), want);
+}
+
+void expect_stream_equals_fresh(const std::shared_ptr<const Model>& model, int ticks, int horizon, const char* what) {
+  const Config& c = model->config();
+  const int total = c.seed_length + ticks;
+  // One long smooth recording.
+  std::vector<float> frames(static_cast<size_t>(total) * c.raw_dim);
+  const auto phase = testing::random_floats(c.raw_dim, 23, 0.f, 6.f);
+  for (int t = 0; t < total; ++t)
+    for (int d = 0; d < c.raw_dim; ++d)
+      frames[static_cast<size_t>(t) * c.raw_dim + d] = 0.5f * std::sin(0.11f * t + phase[d]) + 0.1f * std::cos(0.37f * t * d);
+  StreamingForecaster stream(model);
+  Forecaster fresh(model, 1, 1);
+  std::vector<float> got(static_cast<size_t>(horizon) * c.raw_dim), want(got.size());
+  double worst = 0.0;
+  for (int t = 0; t < total; ++t) {
+    stream.push(frames.data() + static_cast<size_t>(t) * c.raw_dim);
+    if (!stream.ready()) {
+      EXPECT_THROW(stream.forecast(horizon, got.data()), Error);
+      continue;
+    }
+    stream.forecast(horizon, got.data());
+    fresh.forecast(frames.data() + static_cast<size_t>(t + 1 - c.seed_length) * c.raw_dim, 1, horizon, want.data());
+    worst = std::max(worst, worst_relative(got, want));
+  }
+  EXPECT_LT(worst, 1e-5) << what;
+  std::printf("[ streaming ] %s: %d ticks, worst relative difference to fresh forecasts: %.3g\n", what, ticks, worst);
+}
+
+TEST(Streaming, EqualsFreshForecastsOverHundredsOfTicks) {
+  for (const char* name : {"valid_d45", "same_d24", "same_odd", "valid_odd"}) {
+    const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/" + name + ".safetensors");
+    expect_stream_equals_fresh(model, 300, 12, name);
+  }
+}
+
+TEST(Streaming, ATickComputesFewerRowsThanAFreshForecast) {
+  testing::TempDir dir;
+  nlohmann::json config = testing::small_config(false);
+  config["raw_dim"] = 117;
+  config["input_dim"] = 70;
+  const auto model = load_json_model(config, dir);
+  const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
+  ForecastEngine fresh(model->impl(), 1), stream(model->impl(), 1);
+  std::vector<float> out(10 * 117);
+  fresh.forecast(seeds.data(), 1, 10, out.data());
+  for (int t = 0; t < 50; ++t) stream.push(seeds.data() + t * 117);
+  stream.forecast_stream(10, out.data());
+  const int64_t first = stream.rows_computed();
+  stream.push(seeds.data());
+  stream.forecast_stream(10, out.data());
+  const int64_t tick = stream.rows_computed() - first;
+  std::printf("[ streaming ] CMU geometry, 400 ms forecast: %lld conv rows per tick vs %lld fresh\n",
+              static_cast<long long>(tick), static_cast<long long>(fresh.rows_computed()));
+  // The long-term encoder's 24 + 12 + 6 rows are all reused but for at most one new row per
+  // layer; rows over predicted frames are recomputed, since the predictions change.
+  EXPECT_LE(tick, fresh.rows_computed() - 42 + 3);
+}
+
+TEST(Streaming, ResetForgetsEveryFrame) {
+  const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/same_odd.safetensors");
+  const Config& c = model->config();
+  StreamingForecaster stream(model);
+  std::vector<float> frame(c.raw_dim, 0.25f);
+  for (int t = 0; t < c.seed_length; ++t) stream.push(frame.data());
+  ASSERT_TRUE(stream.ready());
+  const std::vector<float> before = stream.forecast(4);
+  stream.reset();
+  EXPECT_FALSE(stream.ready());
+  EXPECT_EQ(stream.frames_pushed(), 0);
+  for (int t = 0; t < c.seed_length; ++t) stream.push(frame.data());
+  EXPECT_EQ(stream.forecast(4), before);
+  frame[0] = std::nanf("");
+  EXPECT_THROW(stream.push(frame.data()), Error);
+}
+
+}  // namespace
+}  // namespace convmotion
