@@ -22,6 +22,7 @@ set(CONVMOTION_SOURCES
   src/forecaster.cpp
   src/streaming.cpp
   src/csv.cpp
+  src/evaluation.cpp
   src/c_api.cpp
   src/kernels/im2col.cpp
   src/kernels/gemm.cpp
@@ -79,7 +80,7 @@ add_library(convmotion::convmotion_static ALIAS convmotion)
 
 if(CONVMOTION_BUILD_CLI)
   find_package(CLI11 REQUIRED CONFIG)
-  add_executable(motionpred cli/main.cpp cli/atomic_write.cpp cli/predict.cpp cli/info.cpp cli/bench.cpp)
+  add_executable(motionpred cli/main.cpp cli/atomic_write.cpp cli/predict.cpp cli/info.cpp cli/bench.cpp cli/eval.cpp)
   target_include_directories(motionpred PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(motionpred PRIVATE convmotion CLI11::CLI11 nlohmann_json::nlohmann_json
                                            PkgConfig::OPENBLAS convmotion_warnings)

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   add(motionpred::add_predict);
   add(motionpred::add_info);
   add(motionpred::add_bench);
+  add(motionpred::add_eval);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,158 @@
+// The paper's evaluation protocol (SPEC section 4): window draws identical to numpy's
+// legacy RandomState, exp-map -> rotation -> Euler, the dims rule and the per-frame error,
+// for the CMU and Human3.6M test layouts. Library-internal (used by `motionpred eval` and
+// the tests); every piece of the protocol is a separate function so it can be tested alone.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "convmotion/convmotion.hpp"
+
+namespace convmotion::eval {
+
+// numpy.random.RandomState(seed).randint(low, high) for scalar draws. RandomState's
+// Mersenne Twister is std::mt19937 with the same init_genrand seeding; legacy randint
+// draws with rejection over a bit mask: range r = high - 1 - low, mask = smallest 2^k - 1
+// >= r, take a 32-bit draw (two, high word first, when r needs more than 32 bits), AND the
+// mask, redraw while > r. r == 0 consumes nothing. Throws Error when high <= low (numpy
+// raises ValueError there).
+class LegacyRandomState {
+ public:
+  explicit LegacyRandomState(uint32_t seed) : mt_(seed) {}
+  int64_t randint(int64_t low, int64_t high);
+
+ private:
+  std::mt19937 mt_;
+};
+
+constexpr uint32_t kProtocolSeed = 1234567890;
+
+// Rodrigues, as the original: theta = |r|, k = r / max(theta, FLT_EPSILON),
+// R = I + sin(theta) K + (1 - cos(theta)) K^2 with K = skew(k). R is row-major.
+void expmap_to_rotmat(const double r[3], double R[9]);
+// The original's rotmat2euler (SPEC section 4), including its exact R[0][2] == +-1 branches.
+// Writes (E1, E2, E3).
+void rotmat_to_euler(const double R[9], double euler[3]);
+// One raw frame (raw_dim values, raw_dim % 3 == 0): every 3-vector at offsets 0, 3, ...
+// goes exp-map -> rotation -> Euler, then dims 0..5 are set to 0.
+void expmap_frame_to_euler(const double* raw, int raw_dim, double* euler);
+
+// The dims rule: indices of the dims whose population standard deviation (numpy's np.std,
+// ddof = 0) over `frames` rows of `values` (frames x dim, row-major) exceeds `threshold`.
+std::vector<int> varying_dims(const double* values, int frames, int dim, double threshold = 1e-4);
+// Per-frame Euclidean distance over `keep` between two frames x dim arrays.
+void frame_distances(const double* a, const double* b, int frames, int dim, const std::vector<int>& keep,
+                     double* out);
+
+// CMU window starts: `windows` draws randint(0, n - window_len) from one fresh
+// RandomState(1234567890) (n = frames after taking every second row).
+std::vector<int64_t> cmu_window_starts(int64_t n, int window_len, int windows);
+
+// H3.6M: draws alternate sub-action 1, 2, 1, ... from one fresh RandomState(1234567890),
+// each randint(16, T_k - 150); then idx += seed_length and the window is the frames
+// [idx - seed_length, idx + horizon) of that sub-action, so `first_frame` is the draw.
+struct H36mWindow {
+  int subaction = 1;        // 1 or 2
+  int64_t first_frame = 0;  // first frame of the window in that sub-action's sequence
+};
+std::vector<H36mWindow> h36m_windows(int64_t frames_sub1, int64_t frames_sub2, int windows);
+constexpr int64_t kH36mLow = 16, kH36mMargin = 150;  // randint(16, T - 150), as the original
+
+enum class Protocol { kCmu, kH36m };
+const char* protocol_name(Protocol p);
+int protocol_raw_dim(Protocol p);  // 117 (CMU), 99 (H3.6M)
+const std::vector<std::string>& protocol_actions(Protocol p);
+// The actions averaged separately for CMU (those with training and test data here); empty
+// for H3.6M.
+const std::vector<std::string>& protocol_subset(Protocol p);
+
+// The reported horizons in milliseconds; frame index = ms / frame_ms - 1.
+const std::vector<int>& reported_ms();
+
+// A per-frame error measure on raw (denormalized) poses. The evaluation feeds each window
+// once: set_ground_truth() with the window's seed + target frames, then errors() for each
+// predictor's forecast of the target frames. Implementations keep their scratch memory
+// between calls (prepare() sizes it), so the per-window loop allocates nothing.
+class Metric {
+ public:
+  virtual ~Metric() = default;
+  // Short name; the Euler metric is "euler". In JSON, metric m of predictor p appears under
+  // the key p for the first metric of the list and "p_<name>" for the others.
+  virtual std::string name() const = 0;
+  virtual std::string description() const = 0;  // for the table's title, with the unit
+  virtual void prepare(int raw_dim, int window_frames, int horizon) = 0;
+  // gt: window_frames x raw_dim (seed then target), row-major.
+  virtual void set_ground_truth(const double* gt) = 0;
+  // pred: horizon x raw_dim; writes horizon errors.
+  virtual void errors(const double* pred, double* out) = 0;
+};
+
+// The paper's metric: Euler angles of every 3-vector, dims 0..5 zeroed, the dims whose std
+// over the window's ground-truth frames (seed and target) exceeds 1e-4, per-frame distance.
+std::unique_ptr<Metric> make_euler_metric();
+
+struct Options {
+  Protocol protocol = Protocol::kCmu;
+  std::string data_dir;
+  int windows = 8;
+  int threads = 0;  // Forecaster threads; 0 = one per hardware thread
+};
+
+// Per-window, per-frame errors of one predictor under one metric: windows x horizon.
+struct ErrorTable {
+  std::vector<double> values;
+  int windows = 0, horizon = 0;
+  double mean(int frame) const;
+  double sd(int frame) const;  // sample standard deviation over windows (ddof = 1)
+};
+
+struct ActionResult {
+  std::string action;
+  bool present = false;
+  std::string missing;  // the file that was not found, when absent
+  std::vector<std::string> files;
+  std::vector<int64_t> starts;     // first frame of each window (after every second row)
+  std::vector<int> subactions;     // H3.6M: sub-action of each window; empty for CMU
+  // errors[metric][predictor]
+  std::vector<std::vector<ErrorTable>> errors;
+};
+
+struct Report {
+  Protocol protocol = Protocol::kCmu;
+  std::string model_path, data_dir;
+  int windows = 0, horizon = 0, frame_ms = 0;
+  std::vector<int> report_frames;           // 0-based indices into the horizon
+  std::vector<std::string> metrics;         // names, in Metric order
+  std::vector<std::string> metric_descriptions;
+  std::vector<std::string> predictors;      // "model", "zero_velocity"
+  std::vector<ActionResult> actions;        // in protocol order, absent ones included
+};
+
+// Runs the protocol. Throws Error (one line, naming the file or setting) for a missing data
+// folder, no test file at all, a test file too short for the protocol or malformed, a
+// model whose raw_dim is not the protocol's, or a forecast that is not finite.
+Report evaluate(const std::shared_ptr<const Model>& model, const std::string& model_path, const Options& options);
+
+// An average over actions of the per-action means, with the 95% half-width
+// 1.96 / A * sqrt(sum_a sd_a^2 / N) (actions treated as independent).
+struct Average {
+  std::vector<std::string> actions;  // those averaged
+  bool complete = true;              // false when one of the wanted actions is absent
+  // mean[metric][predictor][k], ci95 likewise, k over report_frames
+  std::vector<std::vector<std::vector<double>>> mean, ci95;
+};
+Average average(const Report& report, const std::vector<std::string>& wanted);
+
+// Readable table (per action a row per predictor, then the averages); with more than 8
+// windows every cell shows mean +- the 95% half-width 1.96 sd / sqrt(N).
+std::string format_table(const Report& report);
+// {"protocol", "model", "data", "windows", "frame_ms", "horizons_ms", "actions": {action:
+// {"model": {"80": e, ...}, "zero_velocity": {...}, "starts": [...]} or "absent"},
+// "absent_files", "average", "average_5"}; "<key>_ci95" beside each entry when N > 8.
+std::string format_json(const Report& report);
+
+}  // namespace convmotion::eval

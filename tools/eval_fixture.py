@@ -1,0 +1,231 @@
+"""Reference figures for `motionpred eval` (SPEC section 4), computed in Python.
+
+    tools/.venv/bin/python tools/eval_fixture.py
+        writes tests/fixtures/eval/cmu_small.safetensors (a small random CMU-shaped model,
+        deterministic) and its evaluation, tests/fixtures/eval/cmu_small.eval.json (8 windows)
+        and cmu_small.w16.eval.json (16 windows, with the 95% intervals)
+    tools/.venv/bin/python tools/eval_fixture.py eval --model weights/cmu.safetensors \
+        --out weights/cmu.eval.json [--data DIR] [--windows N]
+        the evaluation of any CMU model, as `motionpred eval --json` prints it
+    tools/.venv/bin/python tools/eval_fixture.py euler-cases
+        exp-map -> Euler values from a plain-Python (math module only) transcription of the
+        original's functions; tests/test_eval.cpp hard-codes them
+
+The protocol itself (window draws, Euler conversion, dims rule, per-frame error) is the
+training engineer's tools/eval.py, used as is: this script only runs the model through the
+PyTorch reference (tools/reference.py, float64 from the stored float32 weights) and writes
+the JSON layout of `motionpred eval --json`. The C++ test (tests/test_eval.cpp) compares
+every cell within 1e-4.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+
+FIXTURE_DIR = os.path.join(REPO, "tests", "fixtures", "eval")
+DEFAULT_DATA = "../shared/data/cmu_mocap"  # relative to the repository root
+SMALL_SEED = 505
+SMALL_STEP = 0.035  # std of the per-step residual in normalized units (as tools/make_fixtures.py)
+
+
+# ----------------------------------------------------------------------- plain-Python Euler
+def expmap2rotmat_py(r):
+    theta = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    d = max(theta, 1.1920928955078125e-07)  # np.finfo(np.float32).eps
+    k = [x / d for x in r]
+    K = [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]]
+    KK = [[sum(K[i][l] * K[l][j] for l in range(3)) for j in range(3)] for i in range(3)]
+    s, c = math.sin(theta), 1.0 - math.cos(theta)
+    return [[(1.0 if i == j else 0.0) + s * K[i][j] + c * KK[i][j] for j in range(3)] for i in range(3)]
+
+
+def rotmat2euler_py(R):
+    if R[0][2] == 1 or R[0][2] == -1:
+        E3 = 0.0
+        dlta = math.atan2(R[0][1], R[0][2])
+        if R[0][2] == -1:
+            E2 = math.pi / 2
+            E1 = E3 + dlta
+        else:
+            E2 = -math.pi / 2
+            E1 = -E3 + dlta
+    else:
+        E2 = -math.asin(R[0][2])
+        E1 = math.atan2(R[1][2] / math.cos(E2), R[2][2] / math.cos(E2))
+        E3 = math.atan2(R[0][1] / math.cos(E2), R[0][0] / math.cos(E2))
+    return [E1, E2, E3]
+
+
+EXPMAP_CASES = [
+    (0.0, 0.0, 0.0),
+    (1e-9, 0.0, 0.0),
+    (0.3, 0.0, 0.0),
+    (0.0, 0.5, 0.0),
+    (0.0, 0.0, -0.7),
+    (0.4, -0.7, 1.3),
+    (-2.1, 0.9, 0.35),
+    (3.0, 0.1, -0.2),
+    (0.0, math.pi / 2, 0.0),   # R[0][2] == 1 exactly: gimbal branch
+    (0.0, -math.pi / 2, 0.0),  # R[0][2] == -1 exactly
+    (1.2, 1.0, 0.8),
+]
+# rotation matrices given directly, for the singular branches with R[0][1] != 0
+ROTMAT_CASES = [
+    [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]],
+    [[0.0, 0.6, -1.0], [0.0, 0.8, 0.0], [1.0, 0.0, 0.0]],
+    [[0.0, -0.6, 1.0], [0.8, 0.0, 0.0], [0.0, 0.8, 0.0]],
+]
+
+
+def euler_cases():
+    for r in EXPMAP_CASES:
+        R = expmap2rotmat_py(r)
+        e = rotmat2euler_py(R)
+        print("expmap", ", ".join(repr(x) for x in r), "-> R02", repr(R[0][2]), "euler",
+              ", ".join(repr(x) for x in e))
+    for R in ROTMAT_CASES:
+        print("rotmat", R, "euler", ", ".join(repr(x) for x in rotmat2euler_py(R)))
+
+
+# ----------------------------------------------------------------------- the model
+def make_small_model(path: str, data_root: str) -> None:
+    """A CMU-shaped model (raw_dim 117, D 70 from the real training statistics, valid
+    padding, channels 4/8/8, hidden 16) with random weights from RandomState(SMALL_SEED)."""
+    import numpy as np
+
+    import data as D
+    from export import save
+    from make_fixtures import random_weights
+    from reference import Config, ConvSeq2Seq, Normalization
+
+    st = D.load_train(data_root).stats
+    cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, padding="valid", channels=(4, 8, 8), hidden=16,
+                 decoder_hidden=16, classes=list(D.ACTIONS), dataset="cmu")
+    rng = np.random.RandomState(SMALL_SEED)
+    model = ConvSeq2Seq(cfg)
+    random_weights(model, cfg, rng, SMALL_STEP)
+    norm = Normalization(st.mean.astype(np.float32).astype(np.float64),
+                         st.std.astype(np.float32).astype(np.float64), st.dims_to_use)
+    save(path, model, norm, cfg)
+
+
+# ----------------------------------------------------------------------- the evaluation
+def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
+    """The evaluation as `motionpred eval --json` lays it out (cmu protocol)."""
+    import numpy as np
+    import torch
+
+    import data as D
+    import eval as E
+    from export import load
+    from reference import forecast_raw
+
+    torch.set_num_threads(1)
+    model, norm, cfg = load(model_path)
+    if cfg.raw_dim != D.RAW_DIM:
+        raise SystemExit(f"{model_path}: raw_dim {cfg.raw_dim}, the cmu protocol needs {D.RAW_DIM}")
+    if cfg.seed_length != E.SEED_LEN or 1000 // cfg.frame_ms != E.HORIZON:
+        raise SystemExit(f"{model_path}: tools/eval.py assumes seed 50 and 25 frames of 40 ms")
+    stats = D.Stats(norm.mean, norm.std, norm.dims_to_use)
+    ms = [str(m) for m in E.REPORT_MS]
+
+    def cells(err):  # err [W, 25]
+        return {m: float(err[:, f].mean()) for m, f in zip(ms, E.REPORT_FRAMES)}
+
+    def half(err):
+        n = err.shape[0]
+        return {m: float(1.96 * err[:, f].std(ddof=1) / math.sqrt(n)) for m, f in zip(ms, E.REPORT_FRAMES)}
+
+    out = {"protocol": "cmu", "model": model_path, "data": data_root, "windows": windows,
+           "frame_ms": cfg.frame_ms, "horizons_ms": list(E.REPORT_MS), "metrics": ["euler"],
+           "actions": {}, "absent_files": {}}
+    per = {}
+    for a in D.ACTIONS:
+        p = os.path.join(data_root, "test", a, f"{a}_1.txt")
+        seq = D.load_test_sequence(data_root, a, stats)
+        if seq is None:
+            out["actions"][a] = "absent"
+            out["absent_files"][a] = p
+            continue
+        starts, w = E.windows_of(seq, windows)
+        gt_raw = stats.denormalize(w)
+        pred = forecast_raw(model, norm, gt_raw[:, :E.SEED_LEN], E.HORIZON, dtype=torch.float64)
+        zv = np.repeat(gt_raw[:, E.SEED_LEN - 1:E.SEED_LEN], E.HORIZON, axis=1)
+        errs = {"model": E.frame_errors(pred, gt_raw), "zero_velocity": E.frame_errors(zv, gt_raw)}
+        entry = {}
+        for k, err in errs.items():
+            entry[k] = cells(err)
+            if windows > 8:
+                entry[k + "_ci95"] = half(err)
+        entry["starts"] = [int(s) for s in starts]
+        out["actions"][a] = entry
+        per[a] = errs
+
+    def average(names):
+        avg = {"actions": list(names)}
+        for k in ("model", "zero_velocity"):
+            avg[k] = {m: float(np.mean([per[a][k][:, f].mean() for a in names]))
+                      for m, f in zip(ms, E.REPORT_FRAMES)}
+            if windows > 8:
+                avg[k + "_ci95"] = {
+                    m: float(1.96 * math.sqrt(sum(per[a][k][:, f].var(ddof=1) / windows for a in names)) / len(names))
+                    for m, f in zip(ms, E.REPORT_FRAMES)}
+        return avg
+
+    out["average"] = average([a for a in D.ACTIONS if a in per])
+    out["average_5"] = average(list(D.FIVE)) if all(a in per for a in D.FIVE) else None
+    return out
+
+
+def write_json(path: str, obj: dict) -> None:
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=1)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", nargs="?", default="fixture", choices=["fixture", "eval", "euler-cases"])
+    ap.add_argument("--model", help="eval: format-v1 weights file")
+    ap.add_argument("--out", help="eval: JSON output path")
+    ap.add_argument("--data", help=f"cmu_mocap root (default {DEFAULT_DATA} from the repository root)")
+    ap.add_argument("--windows", type=int, default=8)
+    a = ap.parse_args(argv)
+    if a.command == "euler-cases":
+        euler_cases()
+        return
+    if a.command == "fixture":
+        os.chdir(REPO)  # so the paths written into the committed JSON are repo-relative
+        a.data = a.data or DEFAULT_DATA
+        os.makedirs(FIXTURE_DIR, exist_ok=True)
+        model = os.path.relpath(os.path.join(FIXTURE_DIR, "cmu_small.safetensors"), REPO)
+        make_small_model(model, a.data)
+        # 16 windows too: the same stream continued, and the confidence intervals
+        write_json(os.path.join(FIXTURE_DIR, "cmu_small.w16.eval.json"), evaluate(model, a.data, 16))
+        res = evaluate(model, a.data, 8)
+        write_json(os.path.join(FIXTURE_DIR, "cmu_small.eval.json"), res)
+        print(f"wrote {model} and its evaluation (8 and 16 windows)")
+    else:
+        if not a.model or not a.out:
+            ap.error("eval needs --model and --out")
+        a.data = a.data or os.path.normpath(os.path.join(REPO, DEFAULT_DATA))
+        res = evaluate(a.model, a.data, a.windows)
+        write_json(a.out, res)
+        print(f"wrote {a.out}")
+    for k in ("average", "average_5"):
+        if res.get(k):
+            print(k, "model", {m: round(v, 4) for m, v in res[k]["model"].items()})
+            print(k, "zero-velocity", {m: round(v, 4) for m, v in res[k]["zero_velocity"].items()})
+
+
+if __name__ == "__main__":
+    main()
