@@ -208,8 +208,8 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
       kernels::im2col_row(s, in_rows, col_.data() + (q - first) * pair_floats);
     }
     const int m = static_cast<int>((last - first) * s.out_w);
-    kernels::packed_gemm(m, col_.data(), s.patch(), enc_.conv_weight[layer], out_.data(), s.out_c, false);
-    kernels::bias_leaky_relu(out_.data(), m, s.out_c, nullptr, slope_);
+    kernels::packed_gemm(m, col_.data(), s.patch(), enc_.conv_weight[layer], out_.data(), s.out_c, false,
+                         {nullptr, true, slope_});
     for (size_t q = first; q < last; ++q) {
       const Work& w = work_[q / batch];
       const int b = static_cast<int>(q % batch);
@@ -230,8 +230,8 @@ void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n
       float* dst = fc_in_.data() + (static_cast<size_t>(i) * batch + b) * enc_.fc.in;
       for (int r = 0; r < rows; ++r) std::memcpy(dst + r * rf, row_of(2, starts, i, r, b), rf * sizeof(float));
     }
-  kernels::packed_gemm(n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false);
-  kernels::add_bias(out, n * batch, enc_.fc.out, enc_.fc.bias.data());
+  kernels::packed_gemm(n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false,
+                       {enc_.fc.bias.data(), false, 0.f});
 }
 
 // ---------------------------------------------------------------------------------------
@@ -294,8 +294,8 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
   starts_[0] = first_frame;
   long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
   const int zl = m_.long_encoder.fc.out;
-  kernels::packed_gemm(batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false);
-  kernels::add_bias(decoder_base_.data(), batch, dec, m_.decoder_fc1_long.bias.data());
+  kernels::packed_gemm(batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
+                       {m_.decoder_fc1_long.bias.data(), false, 0.f});
 
   const int64_t first_window = first_frame + c.seed_length - c.window;
   const int64_t first_predicted = first_frame + c.seed_length;
@@ -309,10 +309,9 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
       std::memcpy(decoder_h_.data() + static_cast<size_t>(i) * batch * dec, decoder_base_.data(),
                   sizeof(float) * batch * dec);
     kernels::packed_gemm(n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
-                         /*accumulate=*/true);
-    kernels::bias_leaky_relu(decoder_h_.data(), n * batch, dec, nullptr, c.leaky_slope);
-    kernels::packed_gemm(n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false);
-    kernels::add_bias(x_hat_.data(), n * batch, D, m_.decoder_fc2.bias.data());
+                         /*accumulate=*/true, {nullptr, true, c.leaky_slope});
+    kernels::packed_gemm(n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false,
+                         {m_.decoder_fc2.bias.data(), false, 0.f});
     // The residual chains the block's frames in order: frame t = decoder(t) + frame t-1.
     for (int i = 0; i < n; ++i) {
       const int64_t abs = first_predicted + step + i;

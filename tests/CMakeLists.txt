@@ -34,3 +34,14 @@ if(TARGET motionpred)
   convmotion_test(test_bench_cli test_bench_cli.cpp)
   add_dependencies(test_bench_cli motionpred)
 endif()
+
+# The C API from a C program, linked against the shared library: also checks that
+# libconvmotion.so exports what convmotion.h declares.
+add_executable(test_c_api test_c_api.c)
+set_target_properties(test_c_api PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_link_libraries(test_c_api PRIVATE convmotion_shared Threads::Threads m convmotion_warnings)
+add_test(NAME test_c_api COMMAND test_c_api ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
+
+# A CMU-shaped random model for scripts/test-install.sh when weights/cmu.safetensors is absent.
+add_executable(convmotion_make_cmu_model make_cmu_model.cpp)
+target_link_libraries(convmotion_make_cmu_model PRIVATE convmotion_testing)

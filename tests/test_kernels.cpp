@@ -102,7 +102,7 @@ TEST(PackedGemm, MatchesCblasAtOddSizes) {
       std::vector<float> want = c0, fast = c0, generic = c0;
       kernels::gemm(m, n, k, a.data(), b.data(), want.data(), accumulate);
       kernels::packed_gemm(m, a.data(), k, packed, fast.data(), n, accumulate);
-      kernels::packed_gemm_generic(m, a.data(), k, packed, generic.data(), n, accumulate, 0, packed.panels());
+      kernels::packed_gemm_generic(m, a.data(), k, packed, generic.data(), n, accumulate, {}, 0, packed.panels());
       double worst = 0.0;
       for (size_t i = 0; i < want.size(); ++i) worst = std::max(worst, std::abs(double(fast[i]) - want[i]));
       EXPECT_LT(worst, 2e-6 * k) << m << "x" << n << "x" << k;
@@ -110,6 +110,22 @@ TEST(PackedGemm, MatchesCblasAtOddSizes) {
       EXPECT_EQ(fast, generic) << m << "x" << n << "x" << k;
     }
   }
+}
+
+TEST(PackedGemm, EpilogueAddsBiasThenAppliesLeakyRelu) {
+  const int m = 9, n = 37, k = 50;
+  const auto a = testing::random_floats(static_cast<size_t>(m) * k, 71);
+  const auto b = testing::random_floats(static_cast<size_t>(k) * n, 72);
+  const auto bias = testing::random_floats(n, 73);
+  const kernels::PackedMatrix packed = kernels::pack_b(b.data(), k, n);
+  std::vector<float> want(static_cast<size_t>(m) * n), fast(want.size()), generic(want.size());
+  kernels::packed_gemm(m, a.data(), k, packed, want.data(), n, false);
+  kernels::bias_leaky_relu(want.data(), m, n, bias.data(), 0.2f);
+  const kernels::Epilogue epilogue{bias.data(), true, 0.2f};
+  kernels::packed_gemm(m, a.data(), k, packed, fast.data(), n, false, epilogue);
+  kernels::packed_gemm_generic(m, a.data(), k, packed, generic.data(), n, false, epilogue, 0, packed.panels());
+  EXPECT_EQ(fast, want);
+  EXPECT_EQ(generic, want);
 }
 
 TEST(PackedGemm, RowsDoNotDependOnHowManyRowsOrPanelsACallCovers) {
@@ -125,9 +141,9 @@ TEST(PackedGemm, RowsDoNotDependOnHowManyRowsOrPanelsACallCovers) {
       const int r = std::min(rows, m - i);
       // Split the panels in two calls too, as two threads would.
       kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed, part.data() + static_cast<size_t>(i) * n,
-                           n, false, 0, 2);
+                           n, false, {}, 0, 2);
       kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed, part.data() + static_cast<size_t>(i) * n,
-                           n, false, 2, packed.panels());
+                           n, false, {}, 2, packed.panels());
     }
     EXPECT_EQ(part, all) << rows << " rows a call";
   }

@@ -7,7 +7,7 @@ namespace convmotion::kernels {
 
 // Defined in packed_gemm_avx512.cpp, compiled for AVX-512.
 void packed_gemm_avx512(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                        int panel_begin, int panel_end);
+                        const Epilogue& epilogue, int panel_begin, int panel_end);
 
 PackedMatrix pack_b(const float* b, int k, int n) {
   PackedMatrix p;
@@ -21,7 +21,7 @@ PackedMatrix pack_b(const float* b, int k, int n) {
 }
 
 void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                         int panel_begin, int panel_end) {
+                         const Epilogue& epilogue, int panel_begin, int panel_end) {
   for (int p = panel_begin; p < panel_end; ++p) {
     const float* bp = b.data.data() + static_cast<size_t>(p) * b.k * kPanel;
     const int cols = std::min(kPanel, b.n - p * kPanel);
@@ -31,6 +31,8 @@ void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, 
       for (int j = 0; j < cols; ++j) {
         float acc = accumulate ? ci[j] : 0.f;
         for (int kk = 0; kk < b.k; ++kk) acc = std::fma(ai[kk], bp[static_cast<size_t>(kk) * kPanel + j], acc);
+        if (epilogue.bias) acc += epilogue.bias[p * kPanel + j];
+        if (epilogue.leaky_relu && !(acc > 0.f)) acc *= epilogue.slope;
         ci[j] = acc;
       }
     }
@@ -39,7 +41,7 @@ void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, 
 
 namespace {
 
-using Kernel = void (*)(int, const float*, int, const PackedMatrix&, float*, int, bool, int, int);
+using Kernel = void (*)(int, const float*, int, const PackedMatrix&, float*, int, bool, const Epilogue&, int, int);
 
 Kernel pick_kernel() {
 #if defined(__x86_64__) && defined(CONVMOTION_HAVE_AVX512_KERNEL)
@@ -51,11 +53,11 @@ Kernel pick_kernel() {
 }  // namespace
 
 void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                 int panel_begin, int panel_end) {
+                 const Epilogue& epilogue, int panel_begin, int panel_end) {
   static const Kernel kernel = pick_kernel();  // the CPU does not change under us
   if (panel_end < 0) panel_end = b.panels();
   if (m <= 0 || panel_begin >= panel_end) return;
-  kernel(m, a, lda, b, c, ldc, accumulate, panel_begin, panel_end);
+  kernel(m, a, lda, b, c, ldc, accumulate, epilogue, panel_begin, panel_end);
 }
 
 }  // namespace convmotion::kernels

@@ -22,17 +22,25 @@ struct PackedMatrix {
   int panels() const { return (n + kPanel - 1) / kPanel; }
 };
 
+// Applied to each element of C after its multiply-add chain: + bias[column], then leaky ReLU.
+// Fusing these saves a pass over C, which costs as much as the GEMM for conv1 (K = 14).
+struct Epilogue {
+  const float* bias = nullptr;  // N floats, or none
+  bool leaky_relu = false;
+  float slope = 0.f;
+};
+
 // b is K x N row-major.
 PackedMatrix pack_b(const float* b, int k, int n);
 
 // C rows [0, m) and panels [panel_begin, panel_end) of C = A * B (+ C when accumulate).
 // lda and ldc are row strides in floats.
 void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                 int panel_begin = 0, int panel_end = -1);
+                 const Epilogue& epilogue = {}, int panel_begin = 0, int panel_end = -1);
 
 // The portable kernel, same arithmetic as the vector one (for tests and CPUs without
 // AVX-512).
 void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                         int panel_begin, int panel_end);
+                         const Epilogue& epilogue, int panel_begin, int panel_end);
 
 }  // namespace convmotion::kernels

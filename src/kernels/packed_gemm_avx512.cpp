@@ -12,7 +12,7 @@ namespace {
 // R rows x P panels (P = 1 or 2) of C; `mask` selects the valid columns of the last panel.
 template <int R, int P>
 inline void tile(const float* a, int lda, const float* b0, const float* b1, int k, float* c, int ldc,
-                 bool accumulate, __mmask16 last_mask) {
+                 bool accumulate, __mmask16 last_mask, const float* bias, bool leaky, float slope) {
   __m512 acc[R][P];
   for (int r = 0; r < R; ++r)
     for (int q = 0; q < P; ++q) {
@@ -29,27 +29,38 @@ inline void tile(const float* a, int lda, const float* b0, const float* b1, int 
       if (P == 2) acc[r][P - 1] = _mm512_fmadd_ps(x, v1, acc[r][P - 1]);
     }
   }
-  for (int r = 0; r < R; ++r)
-    for (int q = 0; q < P; ++q) {
-      const __mmask16 m = (q == P - 1) ? last_mask : __mmask16(0xFFFF);
-      _mm512_mask_storeu_ps(c + static_cast<size_t>(r) * ldc + q * kPanel, m, acc[r][q]);
+  const __m512 s = _mm512_set1_ps(slope);
+  for (int q = 0; q < P; ++q) {
+    const __mmask16 m = (q == P - 1) ? last_mask : __mmask16(0xFFFF);
+    const __m512 bq = bias ? _mm512_maskz_loadu_ps(m, bias + q * kPanel) : _mm512_setzero_ps();
+    for (int r = 0; r < R; ++r) {
+      __m512 v = acc[r][q];
+      if (bias) v = _mm512_add_ps(v, bq);
+      if (leaky) {
+        // v > 0 keeps v, else v * slope (NaN takes the multiply, as in the scalar kernel).
+        const __mmask16 positive = _mm512_cmp_ps_mask(v, _mm512_setzero_ps(), _CMP_GT_OQ);
+        v = _mm512_mask_blend_ps(positive, _mm512_mul_ps(v, s), v);
+      }
+      _mm512_mask_storeu_ps(c + static_cast<size_t>(r) * ldc + q * kPanel, m, v);
     }
+  }
 }
 
 template <int P>
 void rows(int m, const float* a, int lda, const float* b0, const float* b1, int k, float* c, int ldc, bool accumulate,
-          __mmask16 mask) {
+          __mmask16 mask, const float* bias, bool leaky, float slope) {
   int i = 0;
   for (; i + 6 <= m; i += 6)
-    tile<6, P>(a + static_cast<size_t>(i) * lda, lda, b0, b1, k, c + static_cast<size_t>(i) * ldc, ldc, accumulate, mask);
+    tile<6, P>(a + static_cast<size_t>(i) * lda, lda, b0, b1, k, c + static_cast<size_t>(i) * ldc, ldc, accumulate,
+               mask, bias, leaky, slope);
   const float* ai = a + static_cast<size_t>(i) * lda;
   float* ci = c + static_cast<size_t>(i) * ldc;
   switch (m - i) {
-    case 5: tile<5, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask); break;
-    case 4: tile<4, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask); break;
-    case 3: tile<3, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask); break;
-    case 2: tile<2, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask); break;
-    case 1: tile<1, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask); break;
+    case 5: tile<5, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
+    case 4: tile<4, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
+    case 3: tile<3, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
+    case 2: tile<2, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
+    case 1: tile<1, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
     default: break;
   }
 }
@@ -57,7 +68,7 @@ void rows(int m, const float* a, int lda, const float* b0, const float* b1, int 
 }  // namespace
 
 void packed_gemm_avx512(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                        int panel_begin, int panel_end) {
+                        const Epilogue& epilogue, int panel_begin, int panel_end) {
   const size_t panel_floats = static_cast<size_t>(b.k) * kPanel;
   // Rows in blocks of about 256 KiB of A (L2), panels in pairs: a pair of B panels is
   // reused by every six-row tile of the block, and the tile's rows stay in L1.
@@ -72,12 +83,14 @@ void packed_gemm_avx512(int m, const float* a, int lda, const PackedMatrix& b, f
       if (p + 1 < panel_end) {
         const int cols1 = std::min(kPanel, left - kPanel);
         const __mmask16 mask = static_cast<__mmask16>((1u << cols1) - 1u);
-        rows<2>(mb, ai, lda, b0, b0 + panel_floats, b.k, ci + p * kPanel, ldc, accumulate, mask);
+        rows<2>(mb, ai, lda, b0, b0 + panel_floats, b.k, ci + p * kPanel, ldc, accumulate, mask,
+                epilogue.bias ? epilogue.bias + p * kPanel : nullptr, epilogue.leaky_relu, epilogue.slope);
         p += 2;
       } else {
         const int cols0 = std::min(kPanel, left);
         const __mmask16 mask = static_cast<__mmask16>((1u << cols0) - 1u);
-        rows<1>(mb, ai, lda, b0, b0, b.k, ci + p * kPanel, ldc, accumulate, mask);
+        rows<1>(mb, ai, lda, b0, b0, b.k, ci + p * kPanel, ldc, accumulate, mask,
+                epilogue.bias ? epilogue.bias + p * kPanel : nullptr, epilogue.leaky_relu, epilogue.slope);
         p += 1;
       }
     }

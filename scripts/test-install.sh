@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# Installs a built tree to a temporary prefix, then builds the examples against the
+# *installed* package only (CMake with the shared and with the static library, and
+# pkg-config) in fresh folders, runs them and checks what they print.
+# Usage: scripts/test-install.sh [build-dir]     (a build dir that scripts/test.sh built)
+# Env:   CONVMOTION_CMU_TEST_FILE  CMU test file for the full-size part
+#        (default /work/shared/data/cmu_mocap/test/walking/walking_1.txt; skipped if absent)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+build=$(cd "${1:-build}" && pwd)
+cmu_file=${CONVMOTION_CMU_TEST_FILE:-/work/shared/data/cmu_mocap/test/walking/walking_1.txt}
+fixture=$root/tests/fixtures/valid_d45.safetensors  # raw_dim 51, seed 50, 3 classes
+
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/convmotion-install.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+prefix=$tmp/prefix
+step() { echo "test-install: $*"; }
+fail() {
+  echo "test-install: FAILED: $*" >&2
+  exit 1
+}
+
+step "installing $build to a temporary prefix"
+cmake --install "$build" --prefix "$prefix" >"$tmp/install.log" || { cat "$tmp/install.log"; fail "cmake --install"; }
+for f in include/convmotion/convmotion.hpp include/convmotion/convmotion.h include/convmotion/export.h \
+  lib/libconvmotion.a lib/libconvmotion.so lib/cmake/convmotion/convmotionConfig.cmake \
+  lib/cmake/convmotion/convmotionConfigVersion.cmake lib/pkgconfig/convmotion.pc; do
+  [ -e "$prefix/$f" ] || fail "the install lacks $f"
+done
+soname=$(readelf -d "$prefix/lib/libconvmotion.so" | sed -n 's/.*Library soname: \[\(.*\)\]/\1/p')
+[ -n "$soname" ] && [ -e "$prefix/lib/$soname" ] || fail "libconvmotion.so has no soname or $soname is not installed"
+step "installed $soname ($(stat -L -c %s "$prefix/lib/libconvmotion.so") bytes)"
+
+# Consumers are built with warnings as errors, so the installed headers must be clean.
+warn="-Wall -Wextra -Wpedantic -Werror"
+configure() {  # source dir, build dir, extra cmake args...
+  local src=$1 dir=$2
+  shift 2
+  cmake -S "$src" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix" \
+    -DCMAKE_C_FLAGS="$warn" -DCMAKE_CXX_FLAGS="$warn" "$@" >"$dir.log" 2>&1 &&
+    cmake --build "$dir" >>"$dir.log" 2>&1 || { cat "$dir.log"; fail "building $src in $dir"; }
+}
+step "building examples/consumer (shared and static) and examples/streaming against the install"
+configure examples/consumer "$tmp/consumer-shared"
+configure examples/consumer "$tmp/consumer-static" -DCONVMOTION_USE_STATIC_LIBS=ON
+configure examples/streaming "$tmp/streaming"
+
+# The shared library keeps OpenBLAS private: nothing of it on the consumer's link line.
+! grep -q openblas "$tmp/consumer-shared/build.ninja" || fail "OpenBLAS leaks into the shared-library consumer's link"
+grep -q openblas "$tmp/consumer-static/build.ninja" || fail "the static consumer is not linked with OpenBLAS"
+ldd "$tmp/consumer-shared/forecast_csv" >"$tmp/ldd-shared.txt"
+ldd "$tmp/consumer-static/forecast_csv" >"$tmp/ldd-static.txt"
+grep -q "$prefix/lib/$soname" "$tmp/ldd-shared.txt" || fail "forecast_csv does not load $soname"
+! grep -q libconvmotion "$tmp/ldd-static.txt" || fail "the static forecast_csv loads libconvmotion.so"
+
+# Smooth synthetic motion with raw_dim 51 columns for the fixture model.
+synth() {  # rows, file
+  awk -v rows="$1" 'BEGIN { for (t = 0; t < rows; t++) { line = "";
+      for (d = 0; d < 51; d++) line = line (d ? "," : "") sprintf("%.6f", 0.8 * sin(0.05 * t + 0.37 * d));
+      print line } }' >"$2"
+}
+synth 64 "$tmp/seed.csv"
+synth 400 "$tmp/motion.txt"
+
+step "running the consumers on $(basename "$fixture")"
+for v in shared static; do
+  "$tmp/consumer-$v/forecast_csv" "$fixture" "$tmp/seed.csv" 10 >"$tmp/$v.csv" 2>"$tmp/$v.err" ||
+    { cat "$tmp/$v.err"; fail "forecast_csv ($v)"; }
+  "$tmp/consumer-$v/forecast_csv_c" "$fixture" "$tmp/seed.csv" 10 >"$tmp/$v.c.csv" 2>"$tmp/$v.c.err" ||
+    { cat "$tmp/$v.c.err"; fail "forecast_csv_c ($v)"; }
+done
+[ "$(wc -l <"$tmp/shared.csv")" -eq 10 ] || fail "forecast_csv printed $(wc -l <"$tmp/shared.csv") rows, expected 10"
+[ "$(head -1 "$tmp/shared.csv" | tr ',' '\n' | wc -l)" -eq 51 ] || fail "forecast_csv rows are not 51 wide"
+cmp -s "$tmp/shared.csv" "$tmp/shared.c.csv" || fail "the C and the C++ consumer forecast differently"
+cmp -s "$tmp/shared.csv" "$tmp/static.csv" || fail "the shared and the static library forecast differently"
+cmp -s "$tmp/shared.csv" "$tmp/static.c.csv" || fail "the static C consumer forecasts differently"
+grep -q "recognized action" "$tmp/shared.err" || fail "forecast_csv did not report the action"
+sed 's/^/  /' "$tmp/shared.err"
+# Errors: one line, exit status 1, nothing on stdout.
+if "$tmp/consumer-shared/forecast_csv_c" "$tmp/missing.safetensors" "$tmp/seed.csv" >"$tmp/err.out" 2>"$tmp/err.err"; then
+  fail "forecast_csv_c accepted a missing model"
+fi
+[ "$(wc -l <"$tmp/err.err")" -eq 1 ] && [ ! -s "$tmp/err.out" ] && grep -q missing.safetensors "$tmp/err.err" ||
+  fail "forecast_csv_c's error is not one line naming the file: $(cat "$tmp/err.err")"
+
+step "running examples/streaming on synthetic motion"
+"$tmp/streaming/stream_loop" "$fixture" "$tmp/motion.txt" >"$tmp/stream.out" || fail "stream_loop"
+ticks=$(grep -c '^tick .* latency_ms' "$tmp/stream.out")
+scored=$(grep -c 'err_final' "$tmp/stream.out")
+# 400 rows, every 2nd: 200 ticks; forecasts from tick 49, scored 10 ticks later: 141.
+[ "$ticks" -eq 200 ] && [ "$scored" -eq 141 ] || fail "stream_loop: $ticks ticks, $scored scored forecasts (want 200, 141)"
+tail -2 "$tmp/stream.out" | sed 's/^/  /'
+
+step "building a C program with pkg-config (shared, then static)"
+export PKG_CONFIG_PATH=$prefix/lib/pkgconfig
+cat >"$tmp/pc.c" <<'EOF'
+#include <convmotion/convmotion.h>
+#include <stdio.h>
+int main(int argc, char** argv) {
+  convmotion_model* m = NULL;
+  if (argc != 2 || convmotion_model_load(argv[1], &m) != CONVMOTION_OK) {
+    fprintf(stderr, "pc: %s\n", convmotion_last_error());
+    return 1;
+  }
+  printf("raw_dim %d seed_length %d\n", convmotion_model_raw_dim(m), convmotion_model_seed_length(m));
+  convmotion_model_free(m);
+  return 0;
+}
+EOF
+read -r -a pc_cflags <<<"$(pkg-config --cflags convmotion)"
+read -r -a pc_libs <<<"$(pkg-config --libs convmotion)"
+cc -std=c99 $warn "${pc_cflags[@]}" "$tmp/pc.c" -o "$tmp/pc-shared" "${pc_libs[@]}" -Wl,-rpath,"$prefix/lib"
+read -r -a pc_static <<<"$(pkg-config --static --libs convmotion | sed 's/-lconvmotion /-l:libconvmotion.a /')"
+cc -std=c99 $warn "${pc_cflags[@]}" "$tmp/pc.c" -o "$tmp/pc-static" "${pc_static[@]}"
+for v in shared static; do
+  [ "$("$tmp/pc-$v" "$fixture")" = "raw_dim 51 seed_length 50" ] || fail "the pkg-config program ($v) printed the wrong config"
+done
+ldd "$tmp/pc-static" >"$tmp/ldd-pc.txt"
+! grep -q libconvmotion "$tmp/ldd-pc.txt" || fail "pc-static loads libconvmotion.so"
+
+# Full size: a model with raw_dim 117 over a real CMU test file.
+if [ ! -f "$cmu_file" ]; then
+  step "skipping the CMU part: $cmu_file not found (set CONVMOTION_CMU_TEST_FILE)"
+else
+  cmu_model=$root/weights/cmu.safetensors
+  if [ ! -f "$cmu_model" ]; then
+    [ -x "$build/tests/convmotion_make_cmu_model" ] || fail "no weights/cmu.safetensors and no $build/tests/convmotion_make_cmu_model"
+    cmu_model=$tmp/cmu_random.safetensors
+    "$build/tests/convmotion_make_cmu_model" "$cmu_model"
+    step "no weights/cmu.safetensors: using a CMU-shaped model with random weights (its errors mean nothing)"
+  fi
+  step "streaming $(basename "$cmu_file") through $(basename "$cmu_model")"
+  "$tmp/streaming/stream_loop" "$cmu_model" "$cmu_file" >"$tmp/cmu.out" || fail "stream_loop on $cmu_file"
+  grep -q '^# .* scored forecasts' "$tmp/cmu.out" || fail "stream_loop printed no summary"
+  tail -2 "$tmp/cmu.out" | sed 's/^/  /'
+  "$tmp/consumer-shared/forecast_csv" "$cmu_model" "$cmu_file" 25 2 >"$tmp/cmu.csv" 2>"$tmp/cmu.err" ||
+    { cat "$tmp/cmu.err"; fail "forecast_csv on $cmu_file"; }
+  [ "$(wc -l <"$tmp/cmu.csv")" -eq 25 ] || fail "forecast_csv on $cmu_file printed $(wc -l <"$tmp/cmu.csv") rows"
+fi
+step "all checks passed"
