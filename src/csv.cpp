@@ -4,8 +4,11 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sys/stat.h>
 
 #include "convmotion/convmotion.hpp"
@@ -36,11 +39,22 @@ FieldKind parse_field(std::string_view f, float* value, std::string* why, size_t
     *why = "empty field (expected a number)";
     return FieldKind::kBad;
   }
-  size_t start = (f[0] == '+') ? 1 : 0;  // from_chars rejects a leading '+'; people write it
+  // from_chars rejects a leading '+' but people write it; "+-1" stays an error.
+  const size_t start = (f[0] == '+' && (f.size() == 1 || f[1] != '-')) ? 1 : 0;
   const char* first = f.data() + start;
   const char* last = f.data() + f.size();
   float v = 0.f;
-  const auto [ptr, ec] = std::from_chars(first, last, v, std::chars_format::general);
+  auto [ptr, ec] = std::from_chars(first, last, v, std::chars_format::general);
+  if (ec == std::errc::result_out_of_range && ptr == last) {
+    // from_chars reports underflow (e.g. 1e-50, which rounds to zero) like overflow; strtof
+    // tells them apart, and a pose value below the float range is as good as zero.
+    const std::string copy(first, last);
+    const float w = std::strtof(copy.c_str(), nullptr);
+    if (std::isfinite(w) && std::abs(w) < 1.f) {
+      v = w;
+      ec = std::errc();
+    }
+  }
   if (ec == std::errc::invalid_argument) {
     // A field that starts like a word may be a column name of a header row.
     const unsigned char c0 = static_cast<unsigned char>(f[0] == '"' && f.size() > 1 ? f[1] : f[0]);
@@ -94,31 +108,31 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
                 std::to_string(limits.max_file_bytes));
   if (text.size() >= 3 && std::memcmp(text.data(), "\xEF\xBB\xBF", 3) == 0) text.remove_prefix(3);
 
-  // Split into lines first so trailing empty lines can be told from interior ones.
-  std::vector<std::string_view> lines;
+  // One pass, nothing kept per line but the parsed numbers: blank lines are only remembered
+  // (trailing ones are fine, one followed by a frame is an error).
+  auto blank = [](std::string_view l) { return std::all_of(l.begin(), l.end(), is_blank); };
+  PoseTable table;
+  table.cols = expected_cols;
+  std::vector<Field> fields;
+  size_t line_no = 0, first_blank = 0;
+  bool header = false;
   for (size_t pos = 0; pos < text.size();) {
     size_t nl = text.find('\n', pos);
     if (nl == std::string_view::npos) nl = text.size();
     std::string_view l = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line_no;
     if (l.size() > limits.max_line_bytes)
-      fail_at(source, lines.size() + 1, limits.max_line_bytes + 1,
+      fail_at(source, line_no, limits.max_line_bytes + 1,
               "line is longer than the limit of " + std::to_string(limits.max_line_bytes) + " bytes");
     if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
-    lines.push_back(l);
-    pos = nl + 1;
-  }
-  auto blank = [](std::string_view l) { return std::all_of(l.begin(), l.end(), is_blank); };
-  while (!lines.empty() && blank(lines.back())) lines.pop_back();
-  if (lines.empty()) throw Error(source + ": no frames (the file is empty)");
-
-  PoseTable table;
-  table.cols = expected_cols;
-  std::vector<Field> fields;
-  for (size_t i = 0; i < lines.size(); ++i) {
-    const size_t line_no = i + 1;
-    if (blank(lines[i])) fail_at(source, line_no, 1, "empty line between frames");
-    split_fields(lines[i], &fields);
-    const bool first = (i == 0);
+    if (blank(l)) {
+      if (first_blank == 0) first_blank = line_no;
+      continue;
+    }
+    if (first_blank != 0) fail_at(source, first_blank, 1, "empty line between frames");
+    split_fields(l, &fields);
+    const bool first = (line_no == 1);
     const size_t row_start = table.values.size();
     size_t names = 0, first_name = 0;
     std::string first_name_why;
@@ -143,25 +157,32 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
     if (names > 0) {
       // A header row: only names, and as many as there are columns.
       if (names != fields.size())
-        fail_at(source, line_no, fields[first_name].column, "field " + std::to_string(first_name + 1) + ": " + first_name_why);
+        fail_at(source, line_no, fields[first_name].column,
+                "field " + std::to_string(first_name + 1) + ": " + first_name_why);
       if (expected_cols >= 0 && fields.size() != static_cast<size_t>(expected_cols))
         fail_at(source, line_no, 1,
                 "header row has " + std::to_string(fields.size()) + " names, expected " + std::to_string(expected_cols));
       if (table.cols < 0) table.cols = static_cast<int>(fields.size());
+      header = true;
       continue;
     }
     const size_t got = table.values.size() - row_start;
     if (table.cols < 0) table.cols = static_cast<int>(got);
     if (got != static_cast<size_t>(table.cols)) {
-      const size_t col = got > static_cast<size_t>(table.cols) ? fields[table.cols].column : lines[i].size() + 1;
+      const size_t col = got > static_cast<size_t>(table.cols) ? fields[table.cols].column : l.size() + 1;
       fail_at(source, line_no, col,
               "line has " + std::to_string(got) + " numbers, expected " + std::to_string(table.cols) +
-                  (expected_cols >= 0 ? " (the model's raw_dim)" : " (as on the first line)"));
+                  (expected_cols >= 0 ? " (the model's raw_dim)" : header ? " (as in the header row)"
+                                                                          : " (as on the first line)"));
     }
+    if (table.rows == std::numeric_limits<int>::max()) fail_at(source, line_no, 1, "too many frames");
     table.line.push_back(static_cast<int>(line_no));
     ++table.rows;
   }
-  if (table.rows == 0) throw Error(source + ": no frames (only a header row)");
+  if (table.rows == 0) {
+    if (header) fail_at(source, 2, 1, "no frames after the header row");
+    fail_at(source, 1, 1, text.empty() ? "the file is empty (no frames)" : "no frames (only blank lines)");
+  }
   return table;
 }
 
@@ -182,6 +203,7 @@ PoseTable read_pose_csv(const std::string& path, int expected_cols, const CsvLim
     if (text.size() > limits.max_file_bytes)
       throw Error(path + ": file is over the limit of " + std::to_string(limits.max_file_bytes) + " bytes");
   }
+  if (in.bad()) throw Error(path + ": read error after " + std::to_string(text.size()) + " bytes");
   return parse_pose_csv(text, path, expected_cols, limits);
 }
 

@@ -1,12 +1,17 @@
 #include "safetensors.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 
 #include "convmotion/convmotion.hpp"
+#include "json_checked.hpp"
 
 namespace convmotion {
 namespace {
@@ -33,7 +38,7 @@ bool checked_mul(int64_t a, int64_t b, int64_t* out) {
 
 uint64_t json_u64(const std::string& path, const std::string& where, const nlohmann::json& v) {
   if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<int64_t>() >= 0))
-    fail(path, where + " must be a non-negative integer, got " + v.dump());
+    fail(path, where + " must be a non-negative integer, got " + printable(v.dump()));
   return v.get<uint64_t>();
 }
 
@@ -61,15 +66,29 @@ std::string shape_string(const std::vector<int64_t>& shape) {
 }
 
 SafetensorsFile SafetensorsFile::read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) fail(path, std::string("cannot open: ") + std::strerror(errno));
-  const std::streamoff size = in.tellg();
-  if (size < 0) fail(path, "cannot determine the file size");
-  // Check the declared header size against the real file size before reading it all, so a
-  // hostile header cannot make us allocate more than the file holds.
+  // The size comes from fstat of the open descriptor, never from seeking: a directory, a
+  // pipe or a device has no meaningful size and is refused before anything is allocated.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail(path, std::string("cannot open: ") + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) fail(path, std::string("cannot stat: ") + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) fail(path, "not a regular file");
+  const uint64_t size = static_cast<uint64_t>(st.st_size);
+  if (size > kMaxFileBytes)
+    fail(path, "file is " + std::to_string(size) + " bytes, over the limit of " + std::to_string(kMaxFileBytes));
   std::vector<char> bytes(static_cast<size_t>(size));
-  in.seekg(0);
-  if (size > 0 && !in.read(bytes.data(), size)) fail(path, "read error");
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail(path, std::string("read error: ") + std::strerror(errno));
+    if (n == 0) fail(path, "file shrank while being read (" + std::to_string(done) + " of " + std::to_string(size) + " bytes)");
+    done += static_cast<size_t>(n);
+  }
   return parse(path, std::move(bytes));
 }
 
@@ -79,6 +98,8 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
   f.path_ = path;
   const uint64_t file_size = bytes.size();
   if (file_size == 0) fail(path, "file is empty (expected a safetensors file)");
+  if (file_size > kMaxFileBytes)
+    fail(path, "file is " + std::to_string(file_size) + " bytes, over the limit of " + std::to_string(kMaxFileBytes));
   if (file_size < 8)
     fail(path, "file is truncated: " + std::to_string(file_size) +
                    " bytes, shorter than the 8-byte header length");
@@ -94,15 +115,10 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
   f.data_start_ = 8 + header_size;
   const uint64_t data_size = file_size - f.data_start_;
 
-  nlohmann::json header;
-  try {
-    header = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(header_size));
-  } catch (const nlohmann::json::parse_error& e) {
-    std::string what = e.what();
-    // nlohmann's text already names the byte; keep it on one line.
-    std::replace(what.begin(), what.end(), '\n', ' ');
-    fail(path, "header is not valid JSON: " + what);
-  }
+  // Depth 3: the header object, a tensor entry or __metadata__, a shape or data_offsets array.
+  const JsonShapeLimits limits{3, kMaxTensors + 1, kMaxRank};
+  const char* text = bytes.data() + 8;
+  const nlohmann::json header = parse_checked_json(text, text + header_size, limits, path + ": header");
   if (!header.is_object()) fail(path, "header must be a JSON object, got " + std::string(header.type_name()));
 
   for (auto it = header.begin(); it != header.end(); ++it) {
@@ -111,12 +127,13 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
     if (name == "__metadata__") {
       if (!v.is_object()) fail(path, "__metadata__ must be an object of strings");
       for (auto m = v.begin(); m != v.end(); ++m) {
-        if (!m.value().is_string()) fail(path, "__metadata__." + m.key() + " must be a string, got " + m.value().dump());
+        if (!m.value().is_string())
+          fail(path, "__metadata__." + printable(m.key()) + " must be a string, got " + printable(m.value().dump()));
         f.metadata_[m.key()] = m.value().get<std::string>();
       }
       continue;
     }
-    const std::string where = "tensor '" + name + "'";
+    const std::string where = "tensor '" + printable(name) + "'";
     if (!v.is_object()) fail(path, where + ": entry must be an object");
     if (!v.contains("dtype") || !v["dtype"].is_string()) fail(path, where + ": missing string 'dtype'");
     if (!v.contains("shape") || !v["shape"].is_array()) fail(path, where + ": missing array 'shape'");
@@ -125,13 +142,13 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
     SafetensorsEntry e;
     e.dtype = v["dtype"].get<std::string>();
     const int esize = dtype_size(e.dtype);
-    if (esize == 0) fail(path, where + ": unknown dtype '" + e.dtype + "'");
+    if (esize == 0) fail(path, where + ": unknown dtype '" + printable(e.dtype) + "'");
     int64_t bytes_needed = esize;
     for (const auto& d : v["shape"]) {
       const uint64_t dim = json_u64(path, where + " shape entry", d);
       if (dim > static_cast<uint64_t>(std::numeric_limits<int64_t>::max()) ||
           !checked_mul(bytes_needed, static_cast<int64_t>(dim), &bytes_needed))
-        fail(path, where + ": shape " + v["shape"].dump() + " overflows");
+        fail(path, where + ": shape " + v["shape"].dump() + " overflows 64 bits");
       e.shape.push_back(static_cast<int64_t>(dim));
     }
     e.begin = json_u64(path, where + " data_offsets[0]", v["data_offsets"][0]);
@@ -156,7 +173,10 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
             [](const auto& a, const auto& b) { return a.second->begin < b.second->begin; });
   for (size_t i = 1; i < by_offset.size(); ++i)
     if (by_offset[i].second->begin < by_offset[i - 1].second->end)
-      fail(path, "tensors '" + *by_offset[i - 1].first + "' and '" + *by_offset[i].first + "' overlap in the data area");
+      fail(path, "tensors '" + printable(*by_offset[i - 1].first) + "' [" + std::to_string(by_offset[i - 1].second->begin) +
+                     ", " + std::to_string(by_offset[i - 1].second->end) + ") and '" + printable(*by_offset[i].first) +
+                     "' [" + std::to_string(by_offset[i].second->begin) + ", " + std::to_string(by_offset[i].second->end) +
+                     ") overlap in the data area");
 
   f.bytes_ = std::move(bytes);
   return f;
@@ -164,13 +184,13 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
 
 const SafetensorsEntry& SafetensorsFile::entry(const std::string& name) const {
   auto it = entries_.find(name);
-  if (it == entries_.end()) fail(path_, "missing tensor '" + name + "'");
+  if (it == entries_.end()) fail(path_, "missing tensor '" + printable(name) + "'");
   return it->second;
 }
 
 std::vector<float> SafetensorsFile::f32(const std::string& name) const {
   const SafetensorsEntry& e = entry(name);
-  if (e.dtype != "F32") fail(path_, "tensor '" + name + "': dtype F32 expected, got " + e.dtype);
+  if (e.dtype != "F32") fail(path_, "tensor '" + printable(name) + "': dtype F32 expected, got " + printable(e.dtype));
   std::vector<float> out(static_cast<size_t>(e.elements()));
   if (!out.empty()) std::memcpy(out.data(), bytes_.data() + data_start_ + e.begin, out.size() * sizeof(float));
   return out;
@@ -178,7 +198,7 @@ std::vector<float> SafetensorsFile::f32(const std::string& name) const {
 
 std::vector<int64_t> SafetensorsFile::i64(const std::string& name) const {
   const SafetensorsEntry& e = entry(name);
-  if (e.dtype != "I64") fail(path_, "tensor '" + name + "': dtype I64 expected, got " + e.dtype);
+  if (e.dtype != "I64") fail(path_, "tensor '" + printable(name) + "': dtype I64 expected, got " + printable(e.dtype));
   std::vector<int64_t> out(static_cast<size_t>(e.elements()));
   if (!out.empty()) std::memcpy(out.data(), bytes_.data() + data_start_ + e.begin, out.size() * sizeof(int64_t));
   return out;

@@ -19,10 +19,17 @@ struct SafetensorsEntry {
 
 class SafetensorsFile {
  public:
-  // Largest JSON header accepted (the reference implementation's limit).
-  static constexpr uint64_t kMaxHeaderBytes = 100u << 20;
+  // Limits on untrusted files (docs/SECURITY.md). A format-v1 model has 17 tensors and a
+  // header of a few KiB; the reference implementation allows a 100 MiB header, but a JSON DOM
+  // costs several times its text, so this reader stays well below that.
+  static constexpr uint64_t kMaxFileBytes = uint64_t{2} << 30;  // 2 GiB: ~500 M float32 weights
+  static constexpr uint64_t kMaxHeaderBytes = uint64_t{16} << 20;
+  static constexpr size_t kMaxTensors = 1024;  // entries besides __metadata__
+  static constexpr size_t kMaxRank = 8;        // dimensions of one tensor
 
-  // Throws Error("<path>: ...") for an unreadable file or a malformed container.
+  // Throws Error("<path>: ...") for an unreadable file or a malformed container. read()
+  // allocates the file's size once (nothing for a file it rejects by size); parse() allocates
+  // at most a small multiple of the header's size on top of `bytes`.
   static SafetensorsFile read(const std::string& path);
   static SafetensorsFile parse(const std::string& path, std::vector<char> bytes);
 
