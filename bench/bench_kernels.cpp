@@ -8,7 +8,7 @@
 //   leaky_relu/<layer>/<full|row>/b<B>    the activation after that convolution
 //   gemm/<layer>/<full|row>/b<B>/t<T>     its GEMM (M = B * positions, N = out_c, K = patch)
 //   gemm/<fc>/b<B>/t<T>                   fully connected layers (M = B)
-//   sgemm_peak/<n>/t<T>                   a large square GEMM: the machine's sgemm ceiling
+//   sgemm_peak/<n>/t<T>                   large square GEMMs (n = 1024, 2048): the sgemm ceiling
 //   forecast/h25/b<B>/t<T>                Forecaster(model, B, T).forecast(..., 25, ...)
 //   streaming_tick/h25                    StreamingForecaster push + forecast(25)
 // <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for kernels::gemm.
@@ -215,9 +215,14 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
         benchmark::RegisterBenchmark(name.c_str(), bm_gemm, b, fc.layer->out, fc.layer->in, t)->UseRealTime();
       }
 
-  for (int t : thread_counts)
-    benchmark::RegisterBenchmark(("sgemm_peak/2048/t" + std::to_string(t)).c_str(), bm_gemm, 2048, 2048, 2048, t)
-        ->UseRealTime();
+  // Two sizes: on a shared machine the shorter calls more often run undisturbed, so the
+  // ceiling is the faster of the two (and of many repetitions).
+  for (int n : {1024, 2048})
+    for (int t : thread_counts)
+      benchmark::RegisterBenchmark(("sgemm_peak/" + std::to_string(n) + "/t" + std::to_string(t)).c_str(), bm_gemm, n,
+                                   n, n, t)
+          ->UseRealTime()
+          ->Repetitions(n == 1024 ? 10 : 3);
 
   for (int b : batches)
     for (int t : thread_counts)

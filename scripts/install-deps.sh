@@ -9,6 +9,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev        # JSON header parsing, command line
   libgtest-dev                           # tests
   libbenchmark-dev                       # bench/ (compiled in CI, not timed)
+  time                                   # /usr/bin/time -v: peak RSS in tools/compare.py
   clang libclang-rt-dev                  # fuzzers and sanitizers
 )
 
