@@ -11,8 +11,9 @@ namespace convmotion {
 
 struct Forecaster::Scratch {
   int max_batch = 0, threads = 1;
+  std::unique_ptr<WorkerPool> team;  // column-split GEMMs when there is a single lane
   std::vector<std::unique_ptr<ForecastEngine>> lanes;
-  std::unique_ptr<WorkerPool> pool;
+  std::unique_ptr<WorkerPool> pool;  // one thread per lane
 
   // The call being run, read by the workers.
   const float* seeds = nullptr;
@@ -63,7 +64,13 @@ Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int th
   s.threads = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
   const int lanes = lane_count(s.threads, max_batch);
   const int per_lane = (max_batch + lanes - 1) / lanes;
-  for (int k = 0; k < lanes; ++k) s.lanes.push_back(std::make_unique<ForecastEngine>(model_->impl(), per_lane));
+  if (lanes == 1 && s.threads > 1) {
+    // One sequence at a time: the threads share each GEMM's output columns instead.
+    s.team = std::make_unique<WorkerPool>(s.threads);
+    s.lanes.push_back(std::make_unique<ForecastEngine>(model_->impl(), per_lane, s.team.get()));
+  } else {
+    for (int k = 0; k < lanes; ++k) s.lanes.push_back(std::make_unique<ForecastEngine>(model_->impl(), per_lane));
+  }
   s.pool = std::make_unique<WorkerPool>(lanes);
 }
 

@@ -101,8 +101,8 @@ const float* FrameStore::frame(int64_t abs, int b) const {
 
 // ---------------------------------------------------------------------------------------
 
-EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows)
-    : enc_(enc), plan_(make_encoder_plan(enc)), slope_(slope), max_batch_(max_batch), max_windows_(max_windows) {
+EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team)
+    : enc_(enc), team_(team), plan_(make_encoder_plan(enc)), slope_(slope), max_batch_(max_batch), max_windows_(max_windows) {
   size_t col_floats = kColBudgetFloats, out_floats = 0, work = 0;
   for (int l = 0; l < 3; ++l) {
     const kernels::ConvShape& s = enc.conv[l];
@@ -208,7 +208,7 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
       kernels::im2col_row(s, in_rows, col_.data() + (q - first) * pair_floats);
     }
     const int m = static_cast<int>((last - first) * s.out_w);
-    kernels::packed_gemm(m, col_.data(), s.patch(), enc_.conv_weight[layer], out_.data(), s.out_c, false,
+    parallel_packed_gemm(team_, m, col_.data(), s.patch(), enc_.conv_weight[layer], out_.data(), s.out_c, false,
                          {nullptr, true, slope_});
     for (size_t q = first; q < last; ++q) {
       const Work& w = work_[q / batch];
@@ -230,7 +230,7 @@ void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n
       float* dst = fc_in_.data() + (static_cast<size_t>(i) * batch + b) * enc_.fc.in;
       for (int r = 0; r < rows; ++r) std::memcpy(dst + r * rf, row_of(2, starts, i, r, b), rf * sizeof(float));
     }
-  kernels::packed_gemm(n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false,
+  parallel_packed_gemm(team_, n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false,
                        {enc_.fc.bias.data(), false, 0.f});
 }
 
@@ -246,13 +246,14 @@ int block_size(const Model::Impl& m) {
 
 }  // namespace
 
-ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch)
+ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPool* team)
     : m_(model),
+      team_(team),
       max_batch_(max_batch),
       block_(block_size(model)),
       frames_(model.config.input_dim, max_batch, model.config.seed_length, model.config.window + block_ + 1),
-      long_(model.long_encoder, model.config.leaky_slope, max_batch, 1),
-      short_(model.short_encoder, model.config.leaky_slope, max_batch, block_) {
+      long_(model.long_encoder, model.config.leaky_slope, max_batch, 1, team),
+      short_(model.short_encoder, model.config.leaky_slope, max_batch, block_, team) {
   const Config& c = m_.config;
   const size_t b = static_cast<size_t>(max_batch);
   z_long_.resize(b * m_.long_encoder.fc.out);
@@ -294,7 +295,7 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
   starts_[0] = first_frame;
   long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
   const int zl = m_.long_encoder.fc.out;
-  kernels::packed_gemm(batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
+  parallel_packed_gemm(team_, batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
                        {m_.decoder_fc1_long.bias.data(), false, 0.f});
 
   const int64_t first_window = first_frame + c.seed_length - c.window;
@@ -308,9 +309,9 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
     for (int i = 0; i < n; ++i)
       std::memcpy(decoder_h_.data() + static_cast<size_t>(i) * batch * dec, decoder_base_.data(),
                   sizeof(float) * batch * dec);
-    kernels::packed_gemm(n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
+    parallel_packed_gemm(team_, n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
                          /*accumulate=*/true, {nullptr, true, c.leaky_slope});
-    kernels::packed_gemm(n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false,
+    parallel_packed_gemm(team_, n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false,
                          {m_.decoder_fc2.bias.data(), false, 0.f});
     // The residual chains the block's frames in order: frame t = decoder(t) + frame t-1.
     for (int i = 0; i < n; ++i) {

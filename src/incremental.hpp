@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "model_impl.hpp"
+#include "thread_pool.hpp"
 
 namespace convmotion {
 
@@ -63,7 +64,8 @@ class FrameStore {
 
 class EncoderCache {
  public:
-  EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows);
+  // `team`, when given, splits each GEMM's output columns over its threads (batch 1).
+  EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team = nullptr);
   void forget_all();         // new, unrelated frames (a new seed)
   void forget_predictions();  // a new forecast over the same observed frames
   // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
@@ -89,6 +91,7 @@ class EncoderCache {
   void run_layer(const FrameStore& frames, int layer, const int64_t* starts, int n, int batch);
 
   const ConvEncoder& enc_;
+  WorkerPool* team_;
   EncoderPlan plan_;
   float slope_;
   int max_batch_, max_windows_;
@@ -105,7 +108,7 @@ class EncoderCache {
 // caches and decoder scratch. Forecaster owns one per thread; StreamingForecaster owns one.
 class ForecastEngine {
  public:
-  ForecastEngine(const Model::Impl& model, int max_batch);
+  ForecastEngine(const Model::Impl& model, int max_batch, WorkerPool* team = nullptr);
 
   // Forecaster: fresh seeds (raw), batch <= max_batch.
   void forecast(const float* raw_seeds, int batch, int horizon, float* raw_out);
@@ -128,6 +131,7 @@ class ForecastEngine {
   void denormalize(const float* x, float* raw) const;
 
   const Model::Impl& m_;
+  WorkerPool* team_;
   int max_batch_, block_;
   FrameStore frames_;
   EncoderCache long_, short_;

@@ -2,11 +2,13 @@
 // forward pass that encodes every window from scratch.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 
 #include "convmotion/convmotion.hpp"
 #include "incremental.hpp"
+#include "thread_pool.hpp"
 #include "safetensors.hpp"
 #include "testing.hpp"
 
@@ -22,9 +24,9 @@ double worst_relative(const std::vector<float>& got, const std::vector<float>& w
 }
 
 std::shared_ptr<const Model> load_json_model(const nlohmann::json& config, const testing::TempDir& dir,
-                                             uint32_t seed = 3) {
+                                             uint32_t seed = 3, float gain = 1.f) {
   const std::string path = dir.path("model.safetensors");
-  testing::write_bytes(path, testing::serialize(testing::random_model(config, seed)));
+  testing::write_bytes(path, testing::serialize(testing::random_model(config, seed, gain)));
   return Model::load(path);
 }
 
@@ -137,6 +139,41 @@ TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
   }
   Forecaster small(model, 2, 2);  // batch larger than max_batch: chunks of 2 over 2 threads
   EXPECT_EQ(small.forecast(seeds, batch, 30), want);
+}
+
+TEST(Incremental, SplittingGemmColumnsOverThreadsChangesNothing) {
+  // Batch 1 with two threads takes the column-split path; the GEMMs must be big enough for it.
+  testing::TempDir dir;
+  nlohmann::json config = testing::small_config(false);
+  config["raw_dim"] = 117;
+  config["input_dim"] = 70;
+  config["channels"] = {16, 48, 40};
+  config["hidden"] = 96;
+  config["decoder_hidden"] = 80;
+  const auto model = load_json_model(config, dir, 3, 0.25f);
+  const std::vector<float> seeds = smooth_seeds(*model, 1, 12);
+  Forecaster one(model, 1, 1), two(model, 1, 2), three(model, 1, 3);
+  const std::vector<float> want = one.forecast(seeds, 1, 40);
+  EXPECT_EQ(two.forecast(seeds, 1, 40), want);
+  EXPECT_EQ(three.forecast(seeds, 1, 40), want);
+  const std::vector<float> plain = reference(*model, seeds, 1, 40);
+  double peak = 0.0;
+  for (float v : plain) peak = std::max(peak, double(std::abs(v)));
+  EXPECT_LT(worst_relative(want, plain), 1e-5) << "max |forecast| " << peak;
+}
+
+TEST(WorkerPool, RunsEveryPartOnceEvenRightAfterStarting) {
+  for (int round = 0; round < 50; ++round) {
+    WorkerPool pool(4);  // threads may not have started when run() is first called
+    for (int n = 1; n <= 4; ++n) {
+      std::atomic<int> hits[4] = {};
+      struct Ctx {
+        std::atomic<int>* hits;
+      } ctx{hits};
+      pool.run(n, [](void* c, int k) { static_cast<Ctx*>(c)->hits[k].fetch_add(1); }, &ctx);
+      for (int k = 0; k < 4; ++k) ASSERT_EQ(hits[k].load(), k < n ? 1 : 0) << "round " << round << " n " << n;
+    }
+  }
 }
 
 void expect_stream_equals_fresh(const std::shared_ptr<const Model>& model, int ticks, int horizon, const char* what) {

@@ -57,7 +57,7 @@ std::vector<float> random_floats(size_t n, uint32_t seed, float lo, float hi) {
   return v;
 }
 
-TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed) {
+TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed, float gain) {
   Config c;
   c.input_dim = config["input_dim"];
   c.padding = config["padding"] == "same" ? Padding::kSame : Padding::kValid;
@@ -75,7 +75,7 @@ TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed) {
   auto add = [&](const std::string& name, std::vector<int64_t> shape, float scale) {
     size_t n = 1;
     for (int64_t d : shape) n *= static_cast<size_t>(d);
-    spec.tensors[name] = f32_tensor(shape, random_floats(n, ++s, -scale, scale));
+    spec.tensors[name] = f32_tensor(shape, random_floats(n, ++s, -scale * gain, scale * gain));
   };
   for (const char* prefix : {"long", "short"}) {
     const bool is_long = std::string(prefix) == "long";

@@ -28,7 +28,9 @@ RawTensor i64_tensor(std::vector<int64_t> shape, const std::vector<int64_t>& val
 // The config of a small valid model (valid padding unless `same`).
 nlohmann::json small_config(bool same = false);
 // A complete, valid format-v1 model for `config` with random weights (deterministic in `seed`).
-TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed = 1);
+// Weights are uniform in +-(a per-layer scale) x `gain`; gain 1 keeps a forecast of a few
+// dozen frames bounded for small channel counts, wider models want less.
+TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed = 1, float gain = 1.f);
 // Bytes of a safetensors file; header offsets laid out contiguously in map order.
 std::vector<char> serialize(const TensorFileSpec& spec);
 void write_bytes(const std::string& path, const std::vector<char>& bytes);
