@@ -67,7 +67,10 @@ def _restart_clean():
     os.execve(python, [python, os.path.abspath(__file__), *sys.argv[1:]], env)
 
 
-ENGINE_SAVED = _restart_clean()
+if __name__ == "__main__":
+    ENGINE_SAVED = _restart_clean()
+else:  # imported (tools/test_compare.py): no restart, the environment as it is
+    ENGINE_SAVED = {k: os.environ[k] for k in _OPENBLAS_VARS + ("OMP_WAIT_POLICY",) if k in os.environ}
 ENGINE_OPENBLAS = {k: v for k, v in ENGINE_SAVED.items() if k in _OPENBLAS_VARS}
 
 import argparse  # noqa: E402
@@ -268,9 +271,9 @@ class Peers:
         """A zero-argument function running one forecast (inputs and outputs preallocated)."""
         if runtime == "pytorch":
             x, model, h = self.torch_inputs[batch], self.model, self.horizon
+            torch.set_num_threads(threads)  # process-wide: set for each chunk, outside the timed calls
 
             def f():
-                torch.set_num_threads(threads)  # cheap; keeps the count right between chunks
                 with torch.inference_mode():
                     return model(x, h)[0]
             return f
@@ -406,6 +409,9 @@ def versions(motionpred, build_dir):
         except importlib.metadata.PackageNotFoundError:
             v[pkg] = "not installed"
     v["motionpred"] = subprocess.run([motionpred, "--version"], capture_output=True, text=True).stdout.strip()
+    git = subprocess.run(["git", "-C", _REPO, "describe", "--always", "--dirty"], capture_output=True, text=True)
+    if git.returncode == 0:
+        v["convmotion source (git describe --dirty)"] = git.stdout.strip()
     cxx = None
     cache = os.path.join(build_dir, "CMakeCache.txt")
     if os.path.exists(cache):
