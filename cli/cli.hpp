@@ -15,6 +15,7 @@ Run add_predict(CLI::App& app);
 Run add_info(CLI::App& app);
 Run add_bench(CLI::App& app);
 Run add_eval(CLI::App& app);
+Run add_render(CLI::App& app);
 
 // Writes `content` to `path` atomically (temporary file in the same folder, then rename):
 // on any error no file named `path` is created or changed. "-" writes to stdout.

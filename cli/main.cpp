@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   add(motionpred::add_info);
   add(motionpred::add_bench);
   add(motionpred::add_eval);
+  add(motionpred::add_render);
 
   try {
     app.parse(argc, argv);

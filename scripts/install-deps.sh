@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libopenblas-dev          # math
   nlohmann-json3-dev libcli11-dev        # JSON header parsing, command line
   libgtest-dev                           # tests
+  zlib1g-dev libexpat1-dev               # PNG output of motionpred render; its tests parse the SVG
   libbenchmark-dev                       # bench/ (compiled in CI, not timed)
   time                                   # /usr/bin/time -v: peak RSS in tools/compare.py
   clang libclang-rt-dev                  # fuzzers and sanitizers

@@ -214,6 +214,12 @@ class EulerMetric final : public Metric {
 
 std::unique_ptr<Metric> make_euler_metric() { return std::make_unique<EulerMetric>(); }
 
+std::vector<std::unique_ptr<Metric>> protocol_metrics(Protocol) {
+  std::vector<std::unique_ptr<Metric>> m;
+  m.push_back(make_euler_metric());
+  return m;
+}
+
 // ------------------------------------------------------------------------------ statistics
 
 double ErrorTable::mean(int frame) const {
@@ -304,8 +310,7 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
                 " frames, more than the h36m protocol's windows hold (" + std::to_string(kH36mMargin) + ")");
   if (!is_directory(o.data_dir)) throw Error(o.data_dir + ": no such data folder");
 
-  std::vector<std::unique_ptr<Metric>> metrics;
-  metrics.push_back(make_euler_metric());
+  std::vector<std::unique_ptr<Metric>> metrics = protocol_metrics(o.protocol);
   for (auto& m : metrics) {
     m->prepare(raw_dim, window_len, horizon);
     rep.metrics.push_back(m->name());
@@ -534,7 +539,8 @@ std::string format_table(const Report& rep) {
 }
 
 std::string format_json(const Report& rep) {
-  using nlohmann::json;
+  // Keys in the order written (protocol first, horizons 80 .. 1000), for people reading it.
+  using json = nlohmann::ordered_json;
   const bool with_ci = rep.windows > 8;
   auto key = [&](size_t m, size_t p) {
     return m == 0 ? rep.predictors[p] : rep.predictors[p] + "_" + rep.metrics[m];

@@ -94,6 +94,10 @@ class Metric {
 // The paper's metric: Euler angles of every 3-vector, dims 0..5 zeroed, the dims whose std
 // over the window's ground-truth frames (seed and target) exceeds 1e-4, per-frame distance.
 std::unique_ptr<Metric> make_euler_metric();
+// The metrics an evaluation reports, in order; the Euler metric first (its JSON keys are the
+// bare predictor names, SPEC section 4). A further metric (3D joint positions, say) is one
+// more Metric appended here: every table, average, interval and JSON entry follows.
+std::vector<std::unique_ptr<Metric>> protocol_metrics(Protocol p);
 
 struct Options {
   Protocol protocol = Protocol::kCmu;

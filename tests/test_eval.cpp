@@ -343,13 +343,13 @@ std::vector<double> quadratic_motion(int frames) {
   return v;
 }
 
-std::vector<double> smooth_motion(int rows, uint32_t seed) {
+std::vector<double> smooth_motion(int rows, uint32_t seed, int cols = 99) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<double> v(static_cast<size_t>(rows) * 99);
-  for (int d = 0; d < 99; ++d) {
+  std::vector<double> v(static_cast<size_t>(rows) * cols);
+  for (int d = 0; d < cols; ++d) {
     const double f = 0.005 + 0.03 * u(rng), p = 6.28 * u(rng), a = 0.2 + 0.5 * u(rng);
-    for (int r = 0; r < rows; ++r) v[static_cast<size_t>(r) * 99 + d] = a * std::sin(6.2831853 * f * r + p);
+    for (int r = 0; r < rows; ++r) v[static_cast<size_t>(r) * cols + d] = a * std::sin(6.2831853 * f * r + p);
   }
   return v;
 }
@@ -445,6 +445,29 @@ TEST(H36mEvaluation, ModelRowEqualsPerWindowRecomputation) {
     const double v = got["actions"]["eating"]["model"][std::to_string(ms)];
     EXPECT_TRUE(std::isfinite(v));
     EXPECT_NEAR(v, mean_err[static_cast<size_t>(ms / 40 - 1)], 1e-9) << ms << " ms";
+  }
+}
+
+TEST(CmuEvaluation, DivergingForecastIsAnErrorNotANumberInTheTable) {
+  t::TempDir d;
+  json cfg = t::small_config(false);
+  cfg["raw_dim"] = 117;
+  cfg["input_dim"] = 70;
+  cfg["dataset"] = "cmu";
+  t::TensorFileSpec spec = t::random_model(cfg, 3);
+  spec.tensors["decoder.fc2.bias"] = t::f32_tensor({70}, std::vector<float>(70, 3e38f));  // inf by step 2
+  t::write_bytes(d.path("m.safetensors"), t::serialize(spec));
+  std::filesystem::create_directories(d.path("test/soccer"));
+  t::write_text(d.path("test/soccer/soccer_1.txt"), csv_rows(smooth_motion(300, 9, 117), 117));
+  ev::Options o;
+  o.data_dir = d.dir();
+  try {
+    ev::evaluate(convmotion::Model::load(d.path("m.safetensors")), "m.safetensors", o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("m.safetensors: the forecast diverged on soccer (window 1"),
+              std::string::npos)
+        << e.what();
   }
 }
 

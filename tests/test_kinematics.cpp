@@ -1,0 +1,250 @@
+// Forward kinematics: the embedded skeletons, the formula of data/skeletons.json (row
+// vectors, child rotation applied before the parent's) and the derived body sides.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+
+#include "convmotion/convmotion.hpp"
+#include "convmotion/kinematics.hpp"
+#include "csv.hpp"
+
+namespace convmotion {
+namespace {
+
+constexpr double kHalfPi = 1.57079632679489661923;
+
+const Skeleton& cmu() { return skeleton(SkeletonKind::kCmu); }
+const Skeleton& h36m() { return skeleton(SkeletonKind::kH36m); }
+
+std::vector<float> fk(const Skeleton& s, const std::vector<float>& raw, RootPosition root = RootPosition::kIgnore) {
+  std::vector<float> xyz(static_cast<size_t>(s.joints) * 3, -12345.f);
+  forward_kinematics(s, raw.data(), xyz.data(), root);
+  return xyz;
+}
+
+double distance(const std::vector<float>& p, int a, int b) {
+  double d = 0;
+  for (int c = 0; c < 3; ++c) d += (p[3 * a + c] - p[3 * b + c]) * (p[3 * a + c] - p[3 * b + c]);
+  return std::sqrt(d);
+}
+
+bool is_descendant(const Skeleton& s, int j, int ancestor) {
+  for (; j >= 0; j = s.parents[j])
+    if (j == ancestor) return true;
+  return false;
+}
+
+Side bone_side(const Skeleton& s, int from, int to) {
+  for (const Bone& b : s.bones)
+    if (b.from == from && b.to == to) return b.side;
+  ADD_FAILURE() << s.name << " draws no bone " << from << " -> " << to;
+  return Side::kCentre;
+}
+
+TEST(Kinematics, EmbeddedSkeletonsMatchTheDataFile) {
+  EXPECT_EQ(cmu().name, "cmu");
+  EXPECT_EQ(cmu().joints, 38);
+  EXPECT_EQ(cmu().raw_dim, 117);
+  EXPECT_EQ(cmu().bones.size(), 36u);
+  EXPECT_EQ(h36m().name, "h36m");
+  EXPECT_EQ(h36m().joints, 32);
+  EXPECT_EQ(h36m().raw_dim, 99);
+  EXPECT_EQ(h36m().bones.size(), 16u);
+  // Spot checks against data/skeletons.json.
+  EXPECT_EQ(cmu().parents[20], 15);
+  EXPECT_FLOAT_EQ(cmu().offset[3 * 3 + 1], -499.5032f);
+  EXPECT_EQ(h36m().parents[17], 16);
+  EXPECT_FLOAT_EQ(h36m().offset[3 * 1 + 0], -132.948591f);
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    EXPECT_EQ(s->parents[0], -1);
+    for (int j = 1; j < s->joints; ++j) EXPECT_LT(s->parents[j], j);
+  }
+}
+
+TEST(Kinematics, DatasetNames) {
+  EXPECT_EQ(find_skeleton("cmu"), &cmu());
+  EXPECT_EQ(find_skeleton("CMU"), &cmu());
+  EXPECT_EQ(find_skeleton("h36m"), &h36m());
+  EXPECT_EQ(find_skeleton("Human3.6M"), &h36m());
+  EXPECT_EQ(find_skeleton("test"), nullptr);
+  EXPECT_EQ(&skeleton_for_dataset("h3.6m"), &h36m());
+  try {
+    skeleton_for_dataset("mocap-xyz");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("\"mocap-xyz\""), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cmu, h36m"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Kinematics, ZeroPoseIsTheRestSkeleton) {
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    const std::vector<float> p = fk(*s, std::vector<float>(s->raw_dim, 0.f));
+    // Accumulate each joint's offsets up to the root, independently of rest_pose().
+    for (int j = 0; j < s->joints; ++j) {
+      double want[3] = {0, 0, 0};
+      for (int a = j; a >= 0; a = s->parents[a])
+        for (int c = 0; c < 3; ++c) want[c] += s->offset[3 * a + c];
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[3 * j + c], want[c], 1e-3) << s->name << " joint " << j;
+    }
+    const std::vector<float> rest = rest_pose(*s);
+    for (size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(p[i], rest[i], 1e-3) << s->name << " value " << i;
+    // The rest pose stands along +y: the head is above the hips, the feet below.
+    EXPECT_GT(p[3 * (s->kind == SkeletonKind::kCmu ? 19 : 15) + 1], 500.f) << s->name;
+    EXPECT_LT(p[3 * (s->kind == SkeletonKind::kCmu ? 6 : 5) + 1], -800.f) << s->name;
+  }
+}
+
+TEST(Kinematics, RandomPosesKeepEveryBoneLength) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> angle(-3.f, 3.f), pos(-50.f, 50.f);
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<float> raw(s->raw_dim);
+      for (int i = 0; i < s->raw_dim; ++i) raw[i] = i < 3 ? pos(rng) : angle(rng);
+      const std::vector<float> p = fk(*s, raw, trial % 2 ? RootPosition::kApply : RootPosition::kIgnore);
+      for (int j = 1; j < s->joints; ++j) {
+        const float* o = s->offset.data() + 3 * j;
+        const double len = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        EXPECT_NEAR(distance(p, j, s->parents[j]), len, 1e-3 * (1 + len)) << s->name << " joint " << j;
+      }
+      // Not the rest pose: the random rotations did move the limbs.
+      EXPECT_GT(std::abs(p[3 * 6 + 2] - rest_pose(*s)[3 * 6 + 2]) + std::abs(p[3 * 6] - rest_pose(*s)[3 * 6]), 1.f);
+    }
+  }
+}
+
+TEST(Kinematics, RootPositionIsAddedOnlyWhenAsked) {
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    std::vector<float> raw(s->raw_dim, 0.f);
+    raw[0] = 10.f, raw[1] = -20.f, raw[2] = 30.f;
+    const std::vector<float> rest = rest_pose(*s), ignored = fk(*s, raw), applied = fk(*s, raw, RootPosition::kApply);
+    for (size_t i = 0; i < rest.size(); ++i) EXPECT_NEAR(ignored[i], rest[i], 1e-3);
+    for (int j = 0; j < s->joints; ++j)
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(applied[3 * j + c], rest[3 * j + c] + raw[c], 1e-3);
+  }
+}
+
+// A rotation of the root by 90 degrees about z turns the whole body; with row vectors
+// (p = offset R) the exp-map (0, 0, pi/2) maps (x, y, z) to (y, -x, z).
+TEST(Kinematics, RootRotationTurnsTheWholeBody) {
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    std::vector<float> raw(s->raw_dim, 0.f);
+    raw[5] = static_cast<float>(kHalfPi);
+    const std::vector<float> p = fk(*s, raw), rest = rest_pose(*s);
+    for (int j = 0; j < s->joints; ++j) {
+      EXPECT_NEAR(p[3 * j + 0], rest[3 * j + 1], 1e-2) << s->name << " joint " << j;
+      EXPECT_NEAR(p[3 * j + 1], -rest[3 * j + 0], 1e-2) << s->name << " joint " << j;
+      EXPECT_NEAR(p[3 * j + 2], rest[3 * j + 2], 1e-2) << s->name << " joint " << j;
+    }
+  }
+}
+
+// A joint's own rotation moves its descendants, not itself and nothing else; (pi/2, 0, 0)
+// maps a bone vector (x, y, z) to (x, z, -y).
+TEST(Kinematics, JointRotationMovesOnlyItsDescendants) {
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    const int j = 2;  // CMU left femur / H3.6M right knee: both have a chain below them
+    std::vector<float> raw(s->raw_dim, 0.f);
+    raw[3 + 3 * j] = static_cast<float>(kHalfPi);
+    const std::vector<float> p = fk(*s, raw), rest = rest_pose(*s);
+    int moved = 0;
+    for (int k = 0; k < s->joints; ++k) {
+      if (k != j && is_descendant(*s, k, j)) {
+        const float dx = rest[3 * k] - rest[3 * j], dy = rest[3 * k + 1] - rest[3 * j + 1],
+                    dz = rest[3 * k + 2] - rest[3 * j + 2];
+        EXPECT_NEAR(p[3 * k + 0] - p[3 * j + 0], dx, 1e-2) << s->name << " joint " << k;
+        EXPECT_NEAR(p[3 * k + 1] - p[3 * j + 1], dz, 1e-2) << s->name << " joint " << k;
+        EXPECT_NEAR(p[3 * k + 2] - p[3 * j + 2], -dy, 1e-2) << s->name << " joint " << k;
+        moved += std::abs(dy) + std::abs(dz) > 1.f;
+      } else {
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[3 * k + c], rest[3 * k + c], 1e-3) << s->name << " joint " << k;
+      }
+    }
+    EXPECT_GE(moved, 2) << s->name;
+  }
+}
+
+// Root and joint rotations together pin the order of composition: R_3 = rot(r_2) R_0, so
+// joint 3's bone is turned about x by its parent first, then about z by the root. CMU
+// joint 3's offset (181.804, -499.5032, 0) -> x-turn (181.804, 0, 499.5032) -> z-turn
+// (0, -181.804, 499.5032). The other order would give (-499.5032, 0, 181.804).
+TEST(Kinematics, ChildRotationComesBeforeTheParents) {
+  const Skeleton& s = cmu();
+  std::vector<float> raw(s.raw_dim, 0.f);
+  raw[5] = static_cast<float>(kHalfPi);          // root: about z
+  raw[3 + 3 * 2] = static_cast<float>(kHalfPi);  // joint 2: about x
+  const std::vector<float> p = fk(s, raw);
+  EXPECT_NEAR(p[9 + 0] - p[6 + 0], 0.0, 1e-2);
+  EXPECT_NEAR(p[9 + 1] - p[6 + 1], -181.804, 1e-2);
+  EXPECT_NEAR(p[9 + 2] - p[6 + 2], 499.5032, 1e-2);
+}
+
+// Against the same formula in numpy (float64) on a real frame: walking_1.txt, every second
+// row, frame 120.
+TEST(Kinematics, MatchesTheNumpyFormulaOnARealFrame) {
+  const std::string path = std::string(CONVMOTION_CMU_DATA_DIR) + "/test/walking/walking_1.txt";
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) GTEST_SKIP() << path << " not found";
+  const PoseTable t = read_pose_csv(path, 117);
+  ASSERT_GT(t.rows, 240);
+  const std::vector<float> raw(t.values.begin() + 240 * 117, t.values.begin() + 241 * 117);
+  const std::vector<float> p = fk(cmu(), raw);
+  const struct {
+    int joint;
+    double x, y, z;
+  } want[] = {{6, 57.858, -1154.330, -236.393},
+              {12, -30.898, -1177.453, 368.329},
+              {19, 1.706, 618.204, 17.965},
+              {26, 376.984, -238.906, 145.498},
+              {35, -286.988, -307.184, 101.320}};
+  for (const auto& w : want) {
+    EXPECT_NEAR(p[3 * w.joint + 0], w.x, 0.05) << "joint " << w.joint;
+    EXPECT_NEAR(p[3 * w.joint + 1], w.y, 0.05) << "joint " << w.joint;
+    EXPECT_NEAR(p[3 * w.joint + 2], w.z, 0.05) << "joint " << w.joint;
+  }
+}
+
+// The file's is_left flag is one colour group; the true sides come from the rest pose (the
+// person's left is +x), and H3.6M's flagged limbs turn out to be its right ones.
+TEST(Kinematics, BodySides) {
+  EXPECT_EQ(bone_side(cmu(), 0, 1), Side::kLeft);    // left hip
+  EXPECT_EQ(bone_side(cmu(), 20, 21), Side::kLeft);  // left arm
+  EXPECT_EQ(bone_side(cmu(), 0, 7), Side::kRight);
+  EXPECT_EQ(bone_side(cmu(), 29, 30), Side::kRight);
+  for (int to : {13, 14, 15, 16, 17, 18, 19}) EXPECT_EQ(cmu().side[to], Side::kCentre) << to;
+  EXPECT_EQ(bone_side(h36m(), 0, 1), Side::kRight);  // H3.6M joint 1 is the right hip
+  EXPECT_EQ(bone_side(h36m(), 13, 25), Side::kRight);
+  EXPECT_EQ(bone_side(h36m(), 0, 6), Side::kLeft);
+  EXPECT_EQ(bone_side(h36m(), 13, 17), Side::kLeft);
+  EXPECT_EQ(bone_side(h36m(), 0, 12), Side::kCentre);
+  EXPECT_EQ(bone_side(h36m(), 14, 15), Side::kCentre);
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    std::map<Side, int> count;
+    for (const Bone& b : s->bones) ++count[b.side];
+    // The sides mirror each other (CMU draws one more bone in the right hand than the left).
+    EXPECT_NEAR(count[Side::kLeft], count[Side::kRight], 1) << s->name;
+    EXPECT_GE(count[Side::kLeft], 6) << s->name;  // leg and arm
+    EXPECT_GE(count[Side::kCentre], 3) << s->name;
+    // No left joint lies on the -x side of the rest pose, no right one on the +x side (the
+    // first joints of CMU's arms sit on the spine, ~2 units off x = 0; H3.6M's arms rest on x = 0).
+    const std::vector<float> rest = rest_pose(*s);
+    for (int j = 0; j < s->joints; ++j) {
+      if (s->side[j] == Side::kLeft) {
+        EXPECT_GT(rest[3 * j], -5.f) << s->name << " joint " << j;
+      }
+      if (s->side[j] == Side::kRight) {
+        EXPECT_LT(rest[3 * j], 5.f) << s->name << " joint " << j;
+      }
+    }
+  }
+  EXPECT_STREQ(side_name(Side::kLeft), "left");
+  EXPECT_STREQ(side_name(Side::kCentre), "centre");
+}
+
+}  // namespace
+}  // namespace convmotion
