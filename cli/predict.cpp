@@ -8,6 +8,7 @@
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
 #include "csv.hpp"
+#include "evaluation.hpp"
 
 namespace motionpred {
 namespace {
@@ -18,7 +19,16 @@ struct PredictOptions {
   std::string output;
   int horizon = 25;
   int every = 1;
+  int start = -1;  // first seed frame after --every; -1: the last seed_length frames
+  std::string truth;
+  bool continuation = false;
   bool quiet = false;
+};
+
+// One input: its seed and, when known, the frames that really followed it.
+struct Sequence {
+  std::vector<float> seed;   // seed_length x raw_dim
+  std::vector<float> truth;  // up to horizon x raw_dim, may be empty
 };
 
 bool is_directory(const std::string& path) {
@@ -32,22 +42,66 @@ std::string stem(const std::string& path) {
   return (dot == std::string::npos || dot == 0) ? name : name.substr(0, dot);
 }
 
-// The seed of one input: every `every`-th row from the first, then the last seed_length.
-std::vector<float> read_seed(const std::string& path, const convmotion::Config& cfg, int every) {
+// Rows 0, every, 2 * every, ... of a pose CSV.
+std::vector<float> subsample(const convmotion::PoseTable& t, int every) {
+  std::vector<float> out;
+  for (int r = 0; r < t.rows; r += every)
+    out.insert(out.end(), t.values.begin() + static_cast<ptrdiff_t>(r) * t.cols,
+               t.values.begin() + static_cast<ptrdiff_t>(r + 1) * t.cols);
+  return out;
+}
+
+// The seed of one input: every `every`-th row from the first, then seed_length frames
+// from --start (default: the last ones); with --continuation the frames after it too.
+Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
   const convmotion::PoseTable t = convmotion::read_pose_csv(path, cfg.raw_dim);
-  const int kept = (t.rows + every - 1) / every;
+  const std::vector<float> frames = subsample(t, o.every);
+  const int kept = static_cast<int>(frames.size() / cfg.raw_dim);
+  const std::string after = o.every > 1 ? " after --every " + std::to_string(o.every) : std::string();
   if (kept < cfg.seed_length)
     throw convmotion::Error(path + ": " + std::to_string(t.rows) + " frames" +
-                            (every > 1 ? " give " + std::to_string(kept) + " after --every " + std::to_string(every)
-                                       : std::string()) +
+                            (o.every > 1 ? " give " + std::to_string(kept) + after : std::string()) +
                             ", the model needs a seed of " + std::to_string(cfg.seed_length));
-  std::vector<float> seed;
-  seed.reserve(static_cast<size_t>(cfg.seed_length) * cfg.raw_dim);
-  for (int k = kept - cfg.seed_length; k < kept; ++k) {
-    const float* row = t.values.data() + static_cast<size_t>(k) * every * cfg.raw_dim;
-    seed.insert(seed.end(), row, row + cfg.raw_dim);
+  const int first = o.start >= 0 ? o.start : kept - cfg.seed_length;
+  if (first + cfg.seed_length > kept)
+    throw convmotion::Error(path + ": --start " + std::to_string(first) + " needs frames up to " +
+                            std::to_string(first + cfg.seed_length) + ", the file has " + std::to_string(kept) + after);
+  const auto at = [&](int frame) { return frames.begin() + static_cast<ptrdiff_t>(frame) * cfg.raw_dim; };
+  Sequence s;
+  s.seed.assign(at(first), at(first + cfg.seed_length));
+  if (o.continuation) {
+    const int end = std::min(kept, first + cfg.seed_length + o.horizon);
+    if (end == first + cfg.seed_length)
+      throw convmotion::Error(path + ": --continuation: no frames follow the seed (use --start)");
+    s.truth.assign(at(first + cfg.seed_length), at(end));
   }
-  return seed;
+  return s;
+}
+
+// The paper's Euler-angle error of a forecast against the true continuation, at the
+// reported horizons it covers (SPEC section 4, for one window).
+void report_error(const std::string& input, const convmotion::Config& cfg, const Sequence& s, const float* forecast,
+                  int horizon) {
+  const int frames = std::min(horizon, static_cast<int>(s.truth.size() / cfg.raw_dim));
+  if (cfg.raw_dim % 3 != 0)
+    throw convmotion::Error("--truth: the Euler error needs raw_dim to be a multiple of 3, the model has " +
+                            std::to_string(cfg.raw_dim));
+  std::vector<double> gt(s.seed.begin(), s.seed.end());
+  gt.insert(gt.end(), s.truth.begin(), s.truth.begin() + static_cast<ptrdiff_t>(frames) * cfg.raw_dim);
+  std::vector<double> pred(forecast, forecast + static_cast<size_t>(frames) * cfg.raw_dim), err(frames);
+  const auto metric = convmotion::eval::make_euler_metric();
+  metric->prepare(cfg.raw_dim, cfg.seed_length + frames, frames);
+  metric->set_ground_truth(gt.data());
+  metric->errors(pred.data(), err.data());
+  std::string line = input + ": Euler error vs the true continuation:";
+  for (int f = 0; f < frames; ++f) {
+    const int ms = (f + 1) * cfg.frame_ms;
+    if (f + 1 != frames && ms != 80 && ms != 160 && ms != 320 && ms != 400 && ms != 560 && ms != 1000) continue;
+    char cell[48];
+    std::snprintf(cell, sizeof cell, " %d ms %.3f%s", ms, err[f], f + 1 == frames ? "" : ",");
+    line += cell;
+  }
+  std::cerr << line << "\n";
 }
 
 void run_predict(const PredictOptions& o) {
@@ -72,10 +126,17 @@ void run_predict(const PredictOptions& o) {
     }
   }
 
+  if (!o.truth.empty() && batch != 1) throw convmotion::Error("--truth: give one input (or use --continuation)");
+  if (!o.truth.empty() && o.continuation) throw convmotion::Error("--truth and --continuation exclude each other");
+  std::vector<Sequence> sequences;
   std::vector<float> seeds;
   for (const std::string& in : o.inputs) {
-    const std::vector<float> s = read_seed(in, cfg, o.every);
-    seeds.insert(seeds.end(), s.begin(), s.end());
+    sequences.push_back(read_sequence(in, cfg, o));
+    seeds.insert(seeds.end(), sequences.back().seed.begin(), sequences.back().seed.end());
+  }
+  if (!o.truth.empty()) {
+    const convmotion::PoseTable t = convmotion::read_pose_csv(o.truth, cfg.raw_dim);
+    sequences[0].truth = subsample(t, o.every);
   }
 
   convmotion::Forecaster forecaster(model, batch);
@@ -92,6 +153,9 @@ void run_predict(const PredictOptions& o) {
     files.emplace_back(outputs[b], convmotion::format_pose_csv(f, o.horizon, cfg.raw_dim));
   }
 
+  if (!o.quiet)
+    for (int b = 0; b < batch; ++b)
+      if (!sequences[b].truth.empty()) report_error(o.inputs[b], cfg, sequences[b], future.data() + b * per_seq, o.horizon);
   if (!cfg.classes.empty() && !o.quiet) {
     std::vector<float> p(static_cast<size_t>(batch) * cfg.classes.size());
     forecaster.classify(seeds.data(), batch, p.data());
@@ -122,7 +186,13 @@ Run add_predict(CLI::App& app) {
   sub->add_option("--every", o->every, "take every N-th input row (the dataset files want 2)")
       ->check(CLI::Range(1, 1 << 20))
       ->capture_default_str();
-  sub->add_flag("-q,--quiet", o->quiet, "do not report the recognized action on stderr");
+  sub->add_option("--start", o->start, "first seed frame (after --every); default: the last seed_length frames")
+      ->check(CLI::Range(0, 1 << 30));
+  sub->add_flag("--continuation", o->continuation,
+                "the input's frames after the seed are the truth: report the forecast's error on stderr");
+  sub->add_option("--truth", o->truth, "CSV of the frames that really followed the seed (taken --every N too): "
+                                       "report the forecast's error on stderr");
+  sub->add_flag("-q,--quiet", o->quiet, "do not report the recognized action or errors on stderr");
   return [o] { run_predict(*o); };
 }
 
