@@ -81,6 +81,12 @@ Forecaster& Forecaster::operator=(Forecaster&&) noexcept = default;
 int Forecaster::max_batch() const { return scratch_->max_batch; }
 int Forecaster::threads() const { return scratch_->threads; }
 
+int64_t Forecaster::executed_multiply_adds() const {
+  int64_t n = 0;
+  for (const auto& lane : scratch_->lanes) n += lane->multiply_adds();
+  return n;
+}
+
 size_t Forecaster::scratch_bytes() const {
   size_t n = 0;
   for (const auto& lane : scratch_->lanes) n += lane->bytes();

@@ -191,6 +191,7 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
       work_.push_back({i, r, ring.data.data() + idx * max_batch_ * rf});
     }
   rows_computed_ += static_cast<int64_t>(work_.size());
+  macs_ += static_cast<int64_t>(work_.size()) * batch * s.out_w * s.patch() * s.out_c;
 
   // Unfold, multiply and scatter in chunks of (row, sequence) pairs that fit col_.
   const size_t pair_floats = static_cast<size_t>(s.out_w) * s.patch();
@@ -230,6 +231,7 @@ void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n
       float* dst = fc_in_.data() + (static_cast<size_t>(i) * batch + b) * enc_.fc.in;
       for (int r = 0; r < rows; ++r) std::memcpy(dst + r * rf, row_of(2, starts, i, r, b), rf * sizeof(float));
     }
+  macs_ += static_cast<int64_t>(n) * batch * enc_.fc.in * enc_.fc.out;
   parallel_packed_gemm(team_, n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false,
                        {enc_.fc.bias.data(), false, 0.f});
 }
@@ -295,6 +297,7 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
   starts_[0] = first_frame;
   long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
   const int zl = m_.long_encoder.fc.out;
+  decoder_macs_ += static_cast<int64_t>(batch) * H * dec;
   parallel_packed_gemm(team_, batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
                        {m_.decoder_fc1_long.bias.data(), false, 0.f});
 
@@ -309,6 +312,7 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
     for (int i = 0; i < n; ++i)
       std::memcpy(decoder_h_.data() + static_cast<size_t>(i) * batch * dec, decoder_base_.data(),
                   sizeof(float) * batch * dec);
+    decoder_macs_ += static_cast<int64_t>(n) * batch * (static_cast<int64_t>(H) * dec + static_cast<int64_t>(dec) * D);
     parallel_packed_gemm(team_, n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
                          /*accumulate=*/true, {nullptr, true, c.leaky_slope});
     parallel_packed_gemm(team_, n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false,

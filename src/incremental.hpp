@@ -73,6 +73,7 @@ class EncoderCache {
   void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out);
   size_t bytes() const;
   int64_t rows_computed() const { return rows_computed_; }  // conv rows, summed over layers
+  int64_t multiply_adds() const { return macs_; }           // executed, since construction
 
  private:
   struct Ring {
@@ -102,6 +103,7 @@ class EncoderCache {
   std::vector<float> col_, out_, fc_in_;
   int64_t observed_ = 0;  // frames.observed() of the current encode()
   int64_t rows_computed_ = 0;
+  int64_t macs_ = 0;
 };
 
 // One worker's forecasting machinery for up to max_batch sequences: frame store, encoder
@@ -124,6 +126,8 @@ class ForecastEngine {
   int block() const { return block_; }
   const Model::Impl& model() const { return m_; }
   int64_t rows_computed() const { return long_.rows_computed() + short_.rows_computed(); }
+  // Multiply-adds executed since construction (conv rows actually computed, FCs, decoder).
+  int64_t multiply_adds() const { return long_.multiply_adds() + short_.multiply_adds() + decoder_macs_; }
 
  private:
   void run(int64_t first_frame, int batch, int horizon, float* raw_out);
@@ -137,6 +141,7 @@ class ForecastEngine {
   EncoderCache long_, short_;
   std::vector<float> z_long_, z_short_, decoder_base_, decoder_h_, x_hat_;
   std::vector<int64_t> starts_;
+  int64_t decoder_macs_ = 0;
 };
 
 // The plain forward pass, every window encoded from scratch: the reference the

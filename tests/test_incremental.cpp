@@ -125,6 +125,14 @@ TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
   std::printf("[ incremental ] CMU geometry, 25 frames: %lld conv rows computed vs %lld plain\n",
               static_cast<long long>(engine.rows_computed()), static_cast<long long>(plain));
   EXPECT_LT(engine.rows_computed(), plain / 3);
+  // Multiply-adds follow the rows: a little over half of the naive count here.
+  const double executed = static_cast<double>(engine.multiply_adds()), naive = static_cast<double>(model->multiply_adds(25));
+  std::printf("[ incremental ] multiply-adds executed %.0f vs naive %.0f (%.0f%%)\n", executed, naive, 100 * executed / naive);
+  EXPECT_LT(executed, 0.7 * naive);
+  EXPECT_GT(executed, 0.2 * naive);
+  Forecaster forecaster(model, 1, 1);
+  forecaster.forecast(seeds, 1, 25);
+  EXPECT_EQ(forecaster.executed_multiply_adds(), engine.multiply_adds());
 }
 
 TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {

@@ -108,6 +108,9 @@ class CONVMOTION_API Forecaster {
   int max_batch() const;
   int threads() const;
   size_t scratch_bytes() const;  // memory this object owns, for sizing budgets
+  // Multiply-adds this object has executed so far, all threads together. With conv rows
+  // reused between windows this is well below Model::multiply_adds(horizon) per sequence.
+  int64_t executed_multiply_adds() const;
 
  private:
   struct Scratch;
