@@ -95,8 +95,8 @@ float* FrameStore::predicted_frame(int64_t abs, int b) {
 }
 
 const float* FrameStore::frame(int64_t abs, int b) const {
-  return abs < observed_ ? const_cast<FrameStore*>(this)->observed_frame(abs, b)
-                         : const_cast<FrameStore*>(this)->predicted_frame(abs, b);
+  if (abs < observed_) return observed_data_.data() + (ring_index(abs, observed_cap_) * max_batch_ + b) * dim_;
+  return predicted_data_.data() + (ring_index(abs, predicted_cap_) * max_batch_ + b) * dim_;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -180,7 +180,8 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
       const RowPlan& p = rows[r];
       if (!p.needed) continue;
       if (!p.interior) {
-        work_.push_back({i, r, const_cast<float*>(row_of(layer, starts, i, r, 0))});
+        const size_t slot = (static_cast<size_t>(i) * plan_.edge_rows[layer] + p.edge_index) * max_batch_;
+        work_.push_back({i, r, edges_[layer].data() + slot * rf});
         continue;
       }
       const int64_t key = starts[i] + p.offset;
