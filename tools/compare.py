@@ -118,11 +118,16 @@ def engine_env():
     return env
 
 
-def run(cmd, record=None, **kw):
-    """Runs cmd (list), returns stdout; raises Failure with its stderr on a non-zero exit."""
+def run(cmd, record=None, timeout=900, **kw):
+    """Runs cmd (list), returns (stdout, stderr); raises Failure with its stderr on a non-zero
+    exit or when it runs past `timeout` seconds (a hung engine must not hang the script)."""
     if record is not None:
         record.append(" ".join(shlex.quote(c) for c in cmd))
-    p = subprocess.run(cmd, capture_output=True, text=True, env=kw.pop("env", engine_env()), **kw)
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, env=kw.pop("env", engine_env()), timeout=timeout,
+                           **kw)
+    except subprocess.TimeoutExpired:
+        raise Failure(f"{' '.join(cmd)}: no answer after {timeout:.0f} s (hung?); nothing written") from None
     if p.returncode != 0:
         raise Failure(f"{' '.join(cmd[:3])} ... exited {p.returncode}: {p.stderr.strip()[-800:]}")
     return p.stdout, p.stderr
@@ -524,17 +529,19 @@ def write_doc(path, r):
     add("")
     add("Median and p99 latency of one forecast call, ms per sequence (median / batch), and the ratio of the "
         "median to the fastest peer's (PyTorch, ONNX Runtime, OpenVINO) at the same batch and threads: below 1 "
-        "is faster than every peer.")
+        "is faster than every peer. 'Best' is the fastest single call: on a shared machine it is the closest "
+        "figure to an undisturbed call, and its ratio is given beside the median's.")
     add("")
-    add("| batch | threads | runtime | median ms | p99 ms | spread of round medians | ms / sequence | "
-        "vs fastest peer |")
-    add("|---|---|---|---|---|---|---|---|")
+    add("| batch | threads | runtime | median ms | p99 ms | spread of round medians | best ms | ms / sequence | "
+        "vs fastest peer | best vs best peer |")
+    add("|---|---|---|---|---|---|---|---|---|---|")
     for (b, t) in r["configs"]:
         best = min(r["timing"][rt, b, t]["median"] for rt in PEERS)
+        best_min = min(r["timing"][rt, b, t]["min"] for rt in PEERS)
         for rt in RUNTIMES:
             x = r["timing"][rt, b, t]
             add(f"| {b} | {t} | {LABEL[rt]} | {x['median']:.3f} | {x['p99']:.3f} | {x['lo']:.3f}–{x['hi']:.3f} | "
-                f"{x['median'] / b:.4f} | {x['median'] / best:.3f} |")
+                f"{x['min']:.3f} | {x['median'] / b:.4f} | {x['median'] / best:.3f} | {x['min'] / best_min:.3f} |")
     add("")
     if (1, 2) in r["configs"] and (64, 2) in r["configs"]:
         b1 = r["timing"]["motionpred", 1, 2]["median"] / min(r["timing"][p, 1, 2]["median"] for p in PEERS)
@@ -721,8 +728,8 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--horizon", type=int, default=25)
     ap.add_argument("--rounds", type=int, default=3, help="interleaved timing rounds")
-    ap.add_argument("--seconds", type=float, default=0.6, help="timed seconds per runtime, setting and round")
-    ap.add_argument("--warmup", type=int, default=2, help="untimed calls before each timed chunk")
+    ap.add_argument("--seconds", type=float, default=0.5, help="timed seconds per runtime, setting and round")
+    ap.add_argument("--warmup", type=int, default=1, help="untimed calls before each timed chunk")
     ap.add_argument("--micro-min-time", type=float, default=0.02, help="--benchmark_min_time of the microbenchmarks")
     ap.add_argument("--micro-repetitions", type=int, default=5, help="repetitions of each microbenchmark (fastest kept)")
     ap.add_argument("--tolerance", type=float, default=1e-4, help="relative agreement required of every runtime")
@@ -828,7 +835,7 @@ def main(argv=None):
         for (b, t) in configs:
             for rt in RUNTIMES:
                 if rt == "motionpred":
-                    j = json.loads(run(bench_cmd(motionpred, model_path, b, t, a.horizon, 2, 1))[0])
+                    j = json.loads(run(bench_cmd(motionpred, model_path, b, t, a.horizon, 2, 1), timeout=300)[0])
                     per_call[rt, b, t] = j["latency_ms_median"]
                 else:
                     per_call[rt, b, t] = float(np.median(time_calls(peers.call(rt, b, t), 2, 1)))
@@ -843,8 +850,9 @@ def main(argv=None):
                     n = int(np.clip(round(a.seconds * 1e3 / max(per_call[rt, b, t], 1e-3)), 3, 5000))
                     time.sleep(0.1)  # let the previous runtime's spinning pool threads go idle
                     if rt == "motionpred":
+                        expect_s = (n + a.warmup) * per_call[rt, b, t] / 1e3
                         j = json.loads(run(bench_cmd(motionpred, model_path, b, t, a.horizon, n, a.warmup),
-                                           record=commands)[0])
+                                           record=commands, timeout=120 + 20 * expect_s)[0])
                         ms = j["samples_ms"]
                     else:
                         ms = time_calls(peers.call(rt, b, t), n, a.warmup)
@@ -853,7 +861,7 @@ def main(argv=None):
             st = per_call["motionpred", 1, min(a.threads)]
             n = int(np.clip(round(a.seconds * 1e3 / max(st, 1e-3)), 20, 5000))
             j = json.loads(run(bench_cmd(motionpred, model_path, 1, 1, a.horizon, n, a.warmup, streaming=True),
-                               record=commands)[0])
+                               record=commands, timeout=120 + 20 * (n + a.warmup) * st / 1e3)[0])
             stream_samples += j["samples_ms"]
         r["timing"] = {}
         for k, ms in samples.items():

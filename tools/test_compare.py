@@ -119,7 +119,7 @@ def test_document_renders_every_section(tmp_path, with_micro):
     assert ("## Roofline" in text) == with_micro
     assert "`OPENBLAS_CORETYPE=Haswell` was set" in text
     # motionpred is runtime 0: median b/t; the fastest peer (PyTorch) 2b/t: ratio 0.5
-    assert "| 1 | 2 | motionpred (convmotion) | 0.500 | 1.000 | 0.500–0.500 | 0.5000 | 0.500 |" in text
+    assert "| 1 | 2 | motionpred (convmotion) | 0.500 | 1.000 | 0.500–0.500 | 0.250 | 0.5000 | 0.500 | 0.500 |" in text
     assert "batch 1 median latency 0.500 x the fastest peer's (target ≤ 0.2: not met)" in text
     assert "--batch B --threads T" in text and "--iterations N" in text
 
