@@ -20,6 +20,10 @@ convmotion_test(test_kernels test_kernels.cpp)
 convmotion_test(test_loader test_loader.cpp)
 convmotion_test(test_parity test_parity.cpp)
 convmotion_test(test_csv test_csv.cpp)
+# Eight threads sharing one Model (scripts/sanitize.sh also runs it under TSan).
+convmotion_test(test_threads test_threads.cpp)
+# Fuzz targets: ctest replays their corpus and past findings; libFuzzer builds: scripts/fuzz.sh.
+add_subdirectory(fuzz)
 # The evaluation protocol; reads the CMU test data from ../shared/data (CI has it there too).
 get_filename_component(CONVMOTION_CMU_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/cmu_mocap" ABSOLUTE)
 convmotion_test(test_eval test_eval.cpp)

@@ -1,0 +1,426 @@
+// motionpred end to end: `predict` and `info` on the fixture models, and every bad input
+// ending in one stderr line, a non-zero exit and no output file (not even a temporary one).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "convmotion/convmotion.hpp"
+#include "csv.hpp"
+#include "safetensors.hpp"
+#include "testing.hpp"
+
+namespace convmotion {
+namespace {
+
+using testing::CommandResult;
+using testing::TempDir;
+
+const char* const kFixtures[] = {"valid_d45", "same_d24", "same_odd", "valid_odd"};
+
+std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+// Under coreutils timeout: a hang fails the test (exit 124) instead of stalling the suite.
+CommandResult motionpred(const std::string& args) {
+  return testing::run_command("timeout -k 5 120 " + quote(testing::motionpred_path()) + " " + args);
+}
+
+struct Fixture {
+  std::string path;
+  std::shared_ptr<const Model> model;
+  std::vector<float> seeds, forecast;  // cases x seed_length x raw_dim, cases x horizon x raw_dim
+  int cases = 0, horizon = 0;
+  size_t seed_floats() const { return static_cast<size_t>(model->config().seed_length) * model->config().raw_dim; }
+  const float* seed(int c) const { return seeds.data() + c * seed_floats(); }
+};
+
+Fixture load_fixture(const std::string& name) {
+  const std::string dir = CONVMOTION_FIXTURES_DIR;
+  Fixture f;
+  f.path = dir + "/" + name + ".safetensors";
+  f.model = Model::load(f.path);
+  const SafetensorsFile cases = SafetensorsFile::read(dir + "/" + name + ".cases.safetensors");
+  f.seeds = cases.f32("seeds");
+  f.forecast = cases.f32("forecast");
+  f.cases = static_cast<int>(cases.entry("seeds").shape[0]);
+  f.horizon = static_cast<int>(cases.entry("forecast").shape[1]);
+  return f;
+}
+
+std::vector<float> library_forecast(const Fixture& f, const float* seed, int horizon) {
+  Forecaster forecaster(f.model, 1, 1);
+  std::vector<float> out(static_cast<size_t>(horizon) * f.model->config().raw_dim);
+  forecaster.forecast(seed, 1, horizon, out.data());
+  return out;
+}
+
+std::vector<std::string> dir_entries(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// A failed command: exit `code`, exactly one line on stderr starting "motionpred: ", holding
+// every piece; nothing on stdout.
+void expect_one_line_error(const CommandResult& r, std::initializer_list<std::string> pieces, int code = 1) {
+  EXPECT_EQ(r.exit_code, code) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.back(), '\n') << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "not one line: " << r.err;
+  EXPECT_EQ(r.err.rfind("motionpred: ", 0), 0u) << r.err;
+  for (const std::string& p : pieces) EXPECT_NE(r.err.find(p), std::string::npos) << "'" << p << "' not in: " << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+// ---- predict ----
+
+TEST(CliPredict, EveryFixtureWritesTheExpectedCsv) {
+  for (const char* name : kFixtures) {
+    const Fixture f = load_fixture(name);
+    const int raw = f.model->config().raw_dim;
+    for (int c = 0; c < f.cases; ++c) {
+      SCOPED_TRACE(std::string(name) + " case " + std::to_string(c));
+      TempDir dir;
+      const std::string seed = dir.path("seed.csv"), out = dir.path("out.csv");
+      testing::write_text(seed, format_pose_csv(f.seed(c), f.model->config().seed_length, raw));
+      const CommandResult r = motionpred("predict -q --model " + quote(f.path) + " --input " + quote(seed) +
+                                         " --output " + quote(out) + " --horizon " + std::to_string(f.horizon));
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      EXPECT_TRUE(r.err.empty()) << r.err;
+      const std::string text = testing::read_text(out);
+      EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), f.horizon);
+      const PoseTable t = parse_pose_csv(text, out, raw);
+      ASSERT_EQ(t.rows, f.horizon);
+      // Against the PyTorch reference: 1e-4 relative.
+      double worst = 0.0;
+      for (size_t i = 0; i < t.values.size(); ++i) {
+        const double want = f.forecast[static_cast<size_t>(c) * f.horizon * raw + i];
+        worst = std::max(worst, std::abs(t.values[i] - want) / std::max(1.0, std::abs(want)));
+      }
+      EXPECT_LT(worst, 1e-4);
+      // Printed floats round-trip: the file holds exactly what the library computes.
+      EXPECT_EQ(t.values, library_forecast(f, f.seed(c), f.horizon));
+    }
+  }
+}
+
+TEST(CliPredict, OutputDashWritesToStdout) {
+  const Fixture f = load_fixture("same_odd");
+  TempDir dir;
+  const std::string seed = dir.path("seed.csv");
+  testing::write_text(seed, format_pose_csv(f.seed(1), f.model->config().seed_length, f.model->config().raw_dim));
+  const CommandResult r = motionpred("predict --model " + quote(f.path) + " --input " + quote(seed) + " --output - -H 7");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PoseTable t = parse_pose_csv(r.out, "stdout", f.model->config().raw_dim);
+  EXPECT_EQ(t.values, library_forecast(f, f.seed(1), 7));
+  EXPECT_EQ(dir_entries(dir.dir()), (std::vector<std::string>{"seed.csv"}));
+}
+
+// The seed is the last seed_length rows after taking every N-th row from the first.
+TEST(CliPredict, EveryTwoPicksTheRightRows) {
+  const Fixture f = load_fixture("valid_odd");
+  const int S = f.model->config().seed_length, raw = f.model->config().raw_dim;
+  for (int rows : {2 * S, 2 * S + 1, 2 * S + 6}) {
+    SCOPED_TRACE(rows);
+    // Distractors everywhere (another case's frames), the seed only on the rows taken.
+    std::vector<float> table(static_cast<size_t>(rows) * raw);
+    for (int r = 0; r < rows; ++r)
+      std::memcpy(&table[static_cast<size_t>(r) * raw], f.seed(2) + static_cast<size_t>(r % S) * raw, raw * sizeof(float));
+    const int kept = (rows + 1) / 2;
+    for (int k = 0; k < S; ++k)
+      std::memcpy(&table[static_cast<size_t>(2 * (kept - S + k)) * raw], f.seed(0) + static_cast<size_t>(k) * raw,
+                  raw * sizeof(float));
+    TempDir dir;
+    const std::string seed = dir.path("seed.csv"), out = dir.path("out.csv");
+    testing::write_text(seed, format_pose_csv(table.data(), rows, raw));
+    const CommandResult r = motionpred("predict -q --every 2 -H 5 --model " + quote(f.path) + " --input " +
+                                       quote(seed) + " --output " + quote(out));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(parse_pose_csv(testing::read_text(out), out, raw).values, library_forecast(f, f.seed(0), 5));
+  }
+}
+
+TEST(CliPredict, SeveralInputsRunAsOneBatchIntoTheOutputDirectory) {
+  const Fixture f = load_fixture("same_d24");
+  const int S = f.model->config().seed_length, raw = f.model->config().raw_dim;
+  TempDir in, out;
+  std::string inputs;
+  const char* const names[] = {"walk.csv", "run.txt", "jump"};
+  for (int c = 0; c < 3; ++c) {
+    testing::write_text(in.path(names[c]), format_pose_csv(f.seed(c), S, raw));
+    inputs += " --input " + quote(in.path(names[c]));
+  }
+  const CommandResult r = motionpred("predict -H 9 --model " + quote(f.path) + inputs + " --output " + quote(out.dir()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The model has classes: one line per input on stderr names the recognized action.
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 3) << r.err;
+  EXPECT_EQ(dir_entries(out.dir()),
+            (std::vector<std::string>{"jump.forecast.csv", "run.forecast.csv", "walk.forecast.csv"}));
+  const char* const outputs[] = {"walk.forecast.csv", "run.forecast.csv", "jump.forecast.csv"};
+  for (int c = 0; c < 3; ++c)
+    EXPECT_EQ(parse_pose_csv(testing::read_text(out.path(outputs[c])), outputs[c], raw).values,
+              library_forecast(f, f.seed(c), 9))
+        << outputs[c];
+}
+
+TEST(CliPredict, AcceptsTheDatasetFilesVariations) {
+  const Fixture f = load_fixture("same_odd");
+  const int S = f.model->config().seed_length, raw = f.model->config().raw_dim;
+  std::string text = format_pose_csv(f.seed(0), S, raw);
+  // CRLF, no final newline, a BOM.
+  std::string crlf;
+  for (char c : text) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  crlf.resize(crlf.size() - 2);
+  TempDir dir;
+  testing::write_text(dir.path("seed.csv"), "\xEF\xBB\xBF" + crlf);
+  const CommandResult r = motionpred("predict -H 3 --model " + quote(f.path) + " --input " + quote(dir.path("seed.csv")) +
+                                     " --output -");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(parse_pose_csv(r.out, "stdout", raw).values, library_forecast(f, f.seed(0), 3));
+}
+
+// ---- info ----
+
+TEST(CliInfo, PrintsConfigParametersTensorsAndCost) {
+  const Fixture f = load_fixture("valid_d45");
+  const Config& c = f.model->config();
+  const CommandResult r = motionpred("info --model " + quote(f.path));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("raw_dim:      " + std::to_string(c.raw_dim)), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("input_dim D = " + std::to_string(c.input_dim)), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("parameters:   " + std::to_string(f.model->parameter_count())), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::to_string(f.model->multiply_adds(25)) + " multiply-adds"), std::string::npos) << r.out;
+  for (const auto& t : f.model->tensors())
+    EXPECT_NE(r.out.find("  " + t.name + "  " + t.dtype), std::string::npos) << t.name;
+  for (const std::string& k : c.classes) EXPECT_NE(r.out.find(k), std::string::npos) << k;
+}
+
+TEST(CliInfo, JsonParses) {
+  const Fixture f = load_fixture("same_odd");
+  const Config& c = f.model->config();
+  const CommandResult r = motionpred("info --json -H 10 --model " + quote(f.path));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["config"]["raw_dim"], c.raw_dim);
+  EXPECT_EQ(j["config"]["seed_length"], c.seed_length);
+  EXPECT_EQ(j["config"]["window"], c.window);
+  EXPECT_EQ(j["config"]["channels"].get<std::vector<int>>(), c.channels);
+  EXPECT_EQ(j["config"]["padding"], "same");
+  EXPECT_EQ(j["parameters"], f.model->parameter_count());
+  EXPECT_EQ(j["multiply_adds"], f.model->multiply_adds(10));
+  ASSERT_EQ(j["tensors"].size(), f.model->tensors().size());
+  for (const auto& t : f.model->tensors()) {
+    EXPECT_EQ(j["tensors"][t.name]["dtype"], t.dtype);
+    EXPECT_EQ(j["tensors"][t.name]["shape"].get<std::vector<int64_t>>(), t.shape);
+    EXPECT_EQ(j["tensors"][t.name]["bytes"], t.bytes);
+  }
+}
+
+// ---- bad inputs ----
+
+class CliBadInput : public ::testing::Test {
+ protected:
+  Fixture f_ = load_fixture("valid_d45");
+  TempDir dir_;
+  std::string seed_text() const { return format_pose_csv(f_.seed(0), f_.model->config().seed_length, raw()); }
+  int raw() const { return f_.model->config().raw_dim; }
+
+  // `predict` on a seed file holding `text` fails with one line holding `pieces`, and the
+  // folder holds nothing but the seed afterwards.
+  void expect_seed_rejected(const std::string& text, std::initializer_list<std::string> pieces) {
+    const std::string seed = dir_.path("seed.csv"), out = dir_.path("out.csv");
+    testing::write_text(seed, text);
+    const CommandResult r = motionpred("predict --model " + quote(f_.path) + " --input " + quote(seed) +
+                                       " --output " + quote(out));
+    expect_one_line_error(r, pieces);
+    EXPECT_FALSE(testing::file_exists(out));
+    EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"seed.csv"}));
+  }
+  // The seed text with line `line` (1-based) replaced by `replacement`.
+  std::string with_line(int line, const std::string& replacement) const {
+    const std::string text = seed_text();
+    size_t begin = 0;
+    for (int i = 1; i < line; ++i) begin = text.find('\n', begin) + 1;
+    const size_t end = text.find('\n', begin);
+    return text.substr(0, begin) + replacement + text.substr(end);
+  }
+  // Line `line` of the seed with field `field` (1-based) replaced; *col gets its column.
+  std::string with_field(int line, int field, const std::string& value, size_t* col) const {
+    const std::string text = seed_text();
+    size_t begin = 0;
+    for (int i = 1; i < line; ++i) begin = text.find('\n', begin) + 1;
+    std::string row = text.substr(begin, text.find('\n', begin) - begin);
+    size_t a = 0;
+    for (int i = 1; i < field; ++i) a = row.find(',', a) + 1;
+    const size_t b = row.find(',', a);
+    *col = a + 1;
+    return with_line(line, row.substr(0, a) + value + (b == std::string::npos ? "" : row.substr(b)));
+  }
+};
+
+TEST_F(CliBadInput, EmptyCsv) { expect_seed_rejected("", {dir_.path("seed.csv") + ":1:1: the file is empty"}); }
+
+TEST_F(CliBadInput, TooFewFrames) {
+  const int S = f_.model->config().seed_length;
+  const std::string few = format_pose_csv(f_.seed(0), S - 1, raw());
+  expect_seed_rejected(few, {dir_.path("seed.csv") + ": " + std::to_string(S - 1) + " frames",
+                             "needs a seed of " + std::to_string(S)});
+}
+
+TEST_F(CliBadInput, RaggedRow) {
+  // Line 7 without its last number: the column is just past the line's end.
+  std::string text = seed_text();
+  size_t begin = 0;
+  for (int i = 1; i < 7; ++i) begin = text.find('\n', begin) + 1;
+  const size_t end = text.find('\n', begin);
+  const size_t last_comma = text.rfind(',', end);
+  text.erase(last_comma, end - last_comma);
+  expect_seed_rejected(text, {dir_.path("seed.csv") + ":7:" + std::to_string(last_comma - begin + 1) + ": line has " +
+                                  std::to_string(raw() - 1) + " numbers, expected " + std::to_string(raw())});
+  // Line 3 with one number too many: the column is where the surplus number starts.
+  const std::string first = seed_text().substr(0, seed_text().find('\n'));
+  expect_seed_rejected(with_line(3, first + ",1.5"), {dir_.path("seed.csv") + ":3:" + std::to_string(first.size() + 2) +
+                                                          ": line has " + std::to_string(raw() + 1) + " numbers"});
+}
+
+TEST_F(CliBadInput, NonNumeric) {
+  size_t col = 0;
+  const std::string text = with_field(12, 5, "walk", &col);
+  expect_seed_rejected(text, {dir_.path("seed.csv") + ":12:" + std::to_string(col) + ": field 5: 'walk' is not a number"});
+}
+
+TEST_F(CliBadInput, NanAndInf) {
+  for (const char* v : {"nan", "NaN", "inf", "-inf", "Infinity"}) {
+    SCOPED_TRACE(v);
+    size_t col = 0;
+    const std::string text = with_field(20, 3, v, &col);
+    expect_seed_rejected(text, {dir_.path("seed.csv") + ":20:" + std::to_string(col) + ": field 3: '" + v +
+                                "' is not a finite number"});
+  }
+}
+
+TEST_F(CliBadInput, TrailingGarbageInANumber) {
+  for (const char* v : {"1.5x", "1.2.3", "1e"}) {
+    SCOPED_TRACE(v);
+    size_t col = 0;
+    const std::string text = with_field(2, 1, v, &col);
+    const size_t number = std::string(v) == "1e" ? 1 : 3;  // characters from_chars accepts
+    expect_seed_rejected(text, {dir_.path("seed.csv") + ":2:" + std::to_string(col + number) +
+                                ": field 1: trailing characters"});
+  }
+}
+
+TEST_F(CliBadInput, EmptyFieldAndInteriorBlankLine) {
+  size_t col = 0;
+  const std::string text = with_field(4, 2, "", &col);
+  expect_seed_rejected(text, {dir_.path("seed.csv") + ":4:" + std::to_string(col) + ": field 2: empty field"});
+  expect_seed_rejected(with_line(9, ""), {dir_.path("seed.csv") + ":9:1: empty line between frames"});
+}
+
+TEST_F(CliBadInput, AnExistingOutputFileIsLeftUntouched) {
+  const std::string seed = dir_.path("seed.csv"), out = dir_.path("out.csv");
+  testing::write_text(seed, with_line(5, "1,2"));
+  testing::write_text(out, "previous results\n");
+  const CommandResult r = motionpred("predict --model " + quote(f_.path) + " --input " + quote(seed) + " --output " + quote(out));
+  expect_one_line_error(r, {seed + ":5:"});
+  EXPECT_EQ(testing::read_text(out), "previous results\n");
+  EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"out.csv", "seed.csv"}));
+}
+
+// With several inputs one bad file means no output at all.
+TEST_F(CliBadInput, OneBadInputOfABatchWritesNothing) {
+  TempDir out;
+  testing::write_text(dir_.path("a.csv"), seed_text());
+  testing::write_text(dir_.path("b.csv"), with_line(10, "x"));
+  const CommandResult r = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("a.csv")) +
+                                     " --input " + quote(dir_.path("b.csv")) + " --output " + quote(out.dir()));
+  expect_one_line_error(r, {dir_.path("b.csv") + ":10:1:"});
+  EXPECT_TRUE(dir_entries(out.dir()).empty());
+}
+
+TEST_F(CliBadInput, BadModelFile) {
+  testing::write_text(dir_.path("seed.csv"), seed_text());
+  testing::write_text(dir_.path("bad.safetensors"), "this is not a model");
+  const CommandResult r = motionpred("predict --model " + quote(dir_.path("bad.safetensors")) + " --input " +
+                                     quote(dir_.path("seed.csv")) + " --output " + quote(dir_.path("out.csv")));
+  expect_one_line_error(r, {dir_.path("bad.safetensors") + ": header length", "runs past the end of the file"});
+  EXPECT_FALSE(testing::file_exists(dir_.path("out.csv")));
+  const CommandResult missing = motionpred("info --model " + quote(dir_.path("none.safetensors")));
+  expect_one_line_error(missing, {dir_.path("none.safetensors") + ": cannot open"});
+  const CommandResult info = motionpred("info --model " + quote(dir_.path("bad.safetensors")));
+  expect_one_line_error(info, {dir_.path("bad.safetensors") + ":"});
+}
+
+TEST_F(CliBadInput, MissingInput) {
+  const CommandResult r = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("nope.csv")) +
+                                     " --output " + quote(dir_.path("out.csv")));
+  expect_one_line_error(r, {dir_.path("nope.csv") + ": cannot open"});
+  EXPECT_TRUE(dir_entries(dir_.dir()).empty());
+}
+
+TEST_F(CliBadInput, OutputDirectoryMissing) {
+  testing::write_text(dir_.path("seed.csv"), seed_text());
+  const std::string out = dir_.path("no/such/dir/out.csv");
+  const CommandResult r = motionpred("predict -q --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
+                                     " --output " + quote(out));
+  expect_one_line_error(r, {out + ": cannot create the output file"});
+  // Several inputs need an existing directory.
+  const CommandResult batch = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
+                                         " --input " + quote(dir_.path("seed.csv")) + " --output " + quote(dir_.path("no")));
+  expect_one_line_error(batch, {dir_.path("no") + ": with several inputs, --output must be an existing directory"});
+  // A single input whose output is a directory.
+  const CommandResult isdir = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
+                                         " --output " + quote(dir_.dir()));
+  expect_one_line_error(isdir, {dir_.dir() + ": is a directory"});
+  EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"seed.csv"}));
+}
+
+TEST_F(CliBadInput, UnknownOptionAndBadValues) {
+  expect_one_line_error(motionpred("predict --model x --input y --output z --frobnicate"), {"frobnicate"}, 2);
+  expect_one_line_error(motionpred("predict --model x --input y --output z --horizon 0"), {"horizon"}, 2);
+  expect_one_line_error(motionpred("predict --model x --input y --output z --every abc"), {"every"}, 2);
+  expect_one_line_error(motionpred("predict --input y --output z"), {"--model"}, 2);
+  // CLI11 reports an unknown subcommand as a missing one (it does not echo the word).
+  expect_one_line_error(motionpred("no-such-command"), {"subcommand"}, 2);
+}
+
+// A model that diverges within the horizon: fc2 weights of 1e29 make x_hat ~1e29 at the
+// first step and overflow float at the second. The CLI refuses to write non-finite values.
+TEST_F(CliBadInput, DivergingForecastWritesNothing) {
+  testing::TensorFileSpec spec = testing::random_model(testing::small_config(), 3);
+  testing::RawTensor& fc2 = spec.tensors["decoder.fc2.weight"];
+  for (size_t i = 0; i < fc2.bytes.size() / 4; ++i) {
+    float v = 0.f;
+    std::memcpy(&v, fc2.bytes.data() + 4 * i, 4);
+    v *= 1e30f;
+    std::memcpy(fc2.bytes.data() + 4 * i, &v, 4);
+  }
+  const std::string model = dir_.path("diverging.safetensors");
+  testing::write_bytes(model, testing::serialize(spec));
+  const auto m = Model::load(model);
+  const int S = m->config().seed_length, raw_dim = m->config().raw_dim;
+  const std::vector<float> seed(static_cast<size_t>(S) * raw_dim, 0.1f);
+  testing::write_text(dir_.path("seed.csv"), format_pose_csv(seed.data(), S, raw_dim));
+  const std::string out = dir_.path("out.csv");
+  // One step is still finite, so the model really diverges inside the horizon.
+  const CommandResult one = motionpred("predict -q -H 1 --model " + quote(model) + " --input " +
+                                       quote(dir_.path("seed.csv")) + " --output " + quote(out));
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  std::filesystem::remove(out);
+  const CommandResult r = motionpred("predict -q -H 25 --model " + quote(model) + " --input " +
+                                     quote(dir_.path("seed.csv")) + " --output " + quote(out));
+  expect_one_line_error(r, {dir_.path("seed.csv") + ": the forecast diverged: frame ", "is not finite; nothing was written"});
+  EXPECT_FALSE(testing::file_exists(out));
+  EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"diverging.safetensors", "seed.csv"}));
+}
+
+}  // namespace
+}  // namespace convmotion
