@@ -25,6 +25,7 @@ set(CONVMOTION_SOURCES
   src/evaluation.cpp
   src/c_api.cpp
   src/kinematics.cpp
+  src/joint_error.cpp
   src/kernels/im2col.cpp
   src/kernels/gemm.cpp
   src/kernels/activation.cpp
@@ -92,7 +93,8 @@ add_library(convmotion::convmotion_static ALIAS convmotion)
 # Figures (SVG, PNG, GIF, HTML) for motionpred render / eval --plot: internal, not installed,
 # so the installed library does not depend on zlib.
 add_library(convmotion_render STATIC src/render/svg.cpp src/render/raster.cpp src/render/font.cpp
-                                     src/render/png.cpp src/render/gif.cpp src/render/motion.cpp)
+                                     src/render/png.cpp src/render/gif.cpp src/render/motion.cpp
+                                     src/render/figure.cpp src/render/plot.cpp)
 target_include_directories(convmotion_render PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(convmotion_render PUBLIC convmotion PRIVATE PkgConfig::ZLIB convmotion_warnings)
 

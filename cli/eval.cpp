@@ -1,10 +1,13 @@
 // motionpred eval: the paper's evaluation protocol (SPEC section 4) on a dataset folder.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
 #include "evaluation.hpp"
+#include "render/figure.hpp"
+#include "render/plot.hpp"
 
 namespace motionpred {
 namespace {
@@ -16,9 +19,21 @@ struct EvalOptions {
   int windows = 8;
   int threads = 0;
   bool json = false;
+  std::string plot;                   // error plot file (.png or .svg), empty: none
+  std::string plot_metric = "euler";  // which metric the plot draws
 };
 
+void write_plot(const convmotion::eval::Report& report, const EvalOptions& o) {
+  const auto m = std::find(report.metrics.begin(), report.metrics.end(), o.plot_metric);
+  if (m == report.metrics.end())
+    throw convmotion::Error("--plot-metric " + o.plot_metric + ": not among this evaluation's metrics");
+  write_file_atomic(o.plot, convmotion::render::figure_file(
+                                convmotion::render::error_plot(report, static_cast<size_t>(m - report.metrics.begin())),
+                                convmotion::render::figure_format(o.plot, false)));
+}
+
 void run_eval(const EvalOptions& o) {
+  if (!o.plot.empty()) convmotion::render::figure_format(o.plot, false);  // a bad name fails before the work
   const auto model = convmotion::Model::load(o.model);
   std::string protocol = o.protocol;
   if (protocol.empty()) {
@@ -33,6 +48,7 @@ void run_eval(const EvalOptions& o) {
   opt.windows = o.windows;
   opt.threads = o.threads;
   const convmotion::eval::Report report = convmotion::eval::evaluate(model, o.model, opt);
+  if (!o.plot.empty()) write_plot(report, o);
   // Nothing is printed until every action is done, so a failure leaves no partial table.
   std::cout << (o.json ? convmotion::eval::format_json(report) : convmotion::eval::format_table(report));
   std::cout.flush();
@@ -57,6 +73,11 @@ Run add_eval(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--threads", o->threads, "forecast threads (0: one per hardware thread)")
       ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  sub->add_option("--plot", o->plot,
+                  "also draw error against horizon per action, zero-velocity dashed, into this .png or .svg");
+  sub->add_option("--plot-metric", o->plot_metric, "the metric --plot draws")
+      ->check(CLI::IsMember({"euler", "mpjpe"}))
       ->capture_default_str();
   sub->add_flag("--json", o->json, "print one JSON object instead of the table");
   return [o] { run_eval(*o); };

@@ -1,13 +1,13 @@
 // motionpred render: a seed, its forecast and optionally the truth as stick figures: a strip
 // (.svg, .png) or an animation (.gif, .html).
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
 #include "csv.hpp"
+#include "render/figure.hpp"
 #include "render/motion.hpp"
 #include "render/raster.hpp"
 
@@ -23,21 +23,6 @@ struct RenderOptions {
   int frames = 4;
   int step = 5;
 };
-
-enum class Format { kSvg, kPng, kGif, kHtml };
-
-Format output_format(const std::string& path) {
-  const size_t slash = path.find_last_of('/');
-  const size_t dot = path.find_last_of('.');
-  std::string ext = dot == std::string::npos || (slash != std::string::npos && dot < slash) ? "" : path.substr(dot);
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".svg") return Format::kSvg;
-  if (ext == ".png") return Format::kPng;
-  if (ext == ".gif") return Format::kGif;
-  if (ext == ".html" || ext == ".htm") return Format::kHtml;
-  throw convmotion::Error(path + ": unknown output type \"" + ext +
-                          "\" (a strip: .svg or .png; an animation: .gif or .html)");
-}
 
 std::string base_name(const std::string& path) { return path.substr(path.find_last_of('/') + 1); }
 
@@ -60,7 +45,8 @@ std::string frames_text(int n, int every) {
 }
 
 void run_render(const RenderOptions& o) {
-  const Format format = output_format(o.output);  // before any work: a bad name costs nothing
+  using convmotion::render::FigureFormat;
+  const FigureFormat format = convmotion::render::figure_format(o.output, true);  // before any work
   if (o.continuation && !o.truth.empty()) throw convmotion::Error("--truth and --continuation: give one of them");
 
   const auto model = convmotion::Model::load(o.model);
@@ -115,19 +101,17 @@ void run_render(const RenderOptions& o) {
                                 : base_name(o.input) + (o.start >= 0 ? " from frame " + std::to_string(start) : "") +
                                       ", forecast by " + base_name(o.model);
   std::string content;
-  if (format == Format::kSvg || format == Format::kPng) {
+  if (format == FigureFormat::kSvg || format == FigureFormat::kPng) {
     convmotion::render::StripOptions so;
     so.seed_frames = o.frames;
     so.step = o.step;
-    const convmotion::render::Scene scene = convmotion::render::strip_scene(clip, so);
-    content = format == Format::kSvg ? convmotion::render::to_svg(scene)
-                                     : convmotion::render::encode_png(convmotion::render::rasterize(scene));
+    content = convmotion::render::figure_file(convmotion::render::strip_scene(clip, so), format);
   } else {
     // The animation plays the same stretch of seed as the strip shows, every frame of it.
     const convmotion::render::Animation anim =
         convmotion::render::make_animation(clip, (std::max(o.frames, 1) - 1) * o.step + 1);
-    content = format == Format::kGif ? convmotion::render::animation_gif(anim)
-                                     : convmotion::render::animation_html(anim, clip.title);
+    content = format == FigureFormat::kGif ? convmotion::render::animation_gif(anim)
+                                           : convmotion::render::animation_html(anim, clip.title);
   }
   write_file_atomic(o.output, content);
 }

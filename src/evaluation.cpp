@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "csv.hpp"
+#include "joint_error.hpp"
 #include "model_impl.hpp"
 
 namespace convmotion::eval {
@@ -214,9 +215,10 @@ class EulerMetric final : public Metric {
 
 std::unique_ptr<Metric> make_euler_metric() { return std::make_unique<EulerMetric>(); }
 
-std::vector<std::unique_ptr<Metric>> protocol_metrics(Protocol) {
+std::vector<std::unique_ptr<Metric>> protocol_metrics(Protocol p) {
   std::vector<std::unique_ptr<Metric>> m;
   m.push_back(make_euler_metric());
+  m.push_back(make_joint_position_metric(skeleton(p == Protocol::kCmu ? SkeletonKind::kCmu : SkeletonKind::kH36m)));
   return m;
 }
 

@@ -38,6 +38,7 @@ target_compile_definitions(test_kinematics PRIVATE CONVMOTION_CMU_DATA_DIR="${CO
 pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
 convmotion_test(test_render test_render.cpp)
 target_link_libraries(test_render PRIVATE convmotion_render PkgConfig::EXPAT PkgConfig::ZLIB)
+convmotion_test(test_joint_error test_joint_error.cpp)
 if(TARGET motionpred)
   add_dependencies(test_render motionpred)
 endif()

@@ -7,15 +7,19 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <random>
 #include <set>
+#include <sstream>
 
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
 #include "csv.hpp"
+#include "render/figure.hpp"
 #include "render/motion.hpp"
+#include "render/plot.hpp"
 #include "render/raster.hpp"
 #include "testing.hpp"
 
@@ -518,6 +522,101 @@ TEST(RenderHtml, SelfContainedWithEveryFrameHiddenButOne) {
     EXPECT_EQ(html.find(external), std::string::npos) << external;
 }
 
+// ---- error plots ----
+
+// A report as evaluate() fills it: actions "a" and "b" present, "c" absent, model error
+// 0.01 * (frame + 1) * k for action k, zero-velocity twice that.
+eval::Report synthetic_report() {
+  eval::Report rep;
+  rep.model_path = "m.safetensors";
+  rep.windows = 2;
+  rep.horizon = 25;
+  rep.frame_ms = 40;
+  rep.metrics = {"euler"};
+  rep.metric_descriptions = {"Euler angle error (radians)"};
+  rep.predictors = {"model", "zero_velocity"};
+  for (int k = 1; k <= 3; ++k) {
+    eval::ActionResult a;
+    a.action = std::string(1, static_cast<char>('a' + k - 1));
+    a.present = k < 3;
+    if (a.present) {
+      a.errors.assign(1, std::vector<eval::ErrorTable>(2));
+      for (int p = 0; p < 2; ++p) {
+        eval::ErrorTable& t = a.errors[0][static_cast<size_t>(p)];
+        t.windows = 2;
+        t.horizon = 25;
+        for (int w = 0; w < 2; ++w)
+          for (int f = 0; f < 25; ++f) t.values.push_back(0.01 * (f + 1) * k * (p + 1) + (w ? 0.005 : -0.005));
+      }
+    }
+    rep.actions.push_back(std::move(a));
+  }
+  return rep;
+}
+
+std::vector<float> points_of(const Node* polyline) {
+  std::vector<float> out;
+  std::string pts = polyline->attr("points");
+  for (char& c : pts)
+    if (c == ',') c = ' ';
+  std::istringstream in(pts);
+  for (float v; in >> v;) out.push_back(v);
+  return out;
+}
+
+TEST(RenderPlot, ErrorPlotHasAPanelPerActionAndTheAverage) {
+  const auto doc = parse_xml(render::to_svg(render::error_plot(synthetic_report(), 0)));
+  ASSERT_TRUE(doc);
+  std::vector<const Node*> panels;
+  for (const Node* g : doc->root.children[0]->all("g"))
+    if (g->attr("class") == "panel") panels.push_back(g);
+  ASSERT_EQ(panels.size(), 3u);
+  EXPECT_EQ(panels[0]->attr("data-title"), "a");
+  EXPECT_EQ(panels[1]->attr("data-title"), "b");
+  EXPECT_EQ(panels[2]->attr("data-title"), "average (2)");
+  // Per panel: the axes (first polyline), then model (solid) and zero-velocity (dashed), each
+  // a point per forecast frame. Relative to its panel the average's curve is the mean of the
+  // others' (the panels share their axes).
+  std::vector<std::vector<std::vector<float>>> curves;  // panel -> series -> x, y relative to the panel
+  for (const Node* p : panels) {
+    const auto lines = p->all("polyline");
+    ASSERT_EQ(lines.size(), 3u);
+    EXPECT_EQ(lines[1]->attr("stroke-dasharray"), "");
+    EXPECT_NE(lines[2]->attr("stroke-dasharray"), "");
+    const std::vector<float> axes = points_of(lines[0]);  // top-left, bottom-left, bottom-right
+    ASSERT_EQ(axes.size(), 6u);
+    curves.emplace_back();
+    for (int s = 1; s <= 2; ++s) {
+      std::vector<float> xy = points_of(lines[s]);
+      ASSERT_EQ(xy.size(), 50u);
+      for (size_t i = 0; i < xy.size(); i += 2) {
+        xy[i] -= axes[0];
+        xy[i + 1] = axes[3] - xy[i + 1];  // height above the x axis
+      }
+      curves.back().push_back(xy);
+    }
+  }
+  for (int s = 0; s < 2; ++s)
+    for (size_t i = 0; i < 50; ++i)
+      EXPECT_NEAR(curves[2][s][i], (curves[0][s][i] + curves[1][s][i]) / 2, 0.02) << s << " " << i;
+  // Zero-velocity (twice the model's error) is drawn twice as high; the last frame (1000 ms)
+  // sits on the right end of the x axis.
+  EXPECT_NEAR(curves[0][1][49], 2 * curves[0][0][49], 0.05);
+  const std::vector<float> axes0 = points_of(panels[0]->all("polyline")[0]);
+  EXPECT_NEAR(curves[0][0][48], axes0[4] - axes0[0], 0.01);
+}
+
+TEST(RenderPlot, FigureFormatFollowsTheExtension) {
+  EXPECT_EQ(render::figure_format("x/errors.PNG", false), render::FigureFormat::kPng);
+  EXPECT_EQ(render::figure_format("errors.svg", false), render::FigureFormat::kSvg);
+  EXPECT_EQ(render::figure_format("a.gif", true), render::FigureFormat::kGif);
+  EXPECT_EQ(render::figure_format("a.htm", true), render::FigureFormat::kHtml);
+  EXPECT_THROW(render::figure_format("a.gif", false), Error);
+  EXPECT_THROW(render::figure_format("a.d/plot", false), Error);
+  const std::string png = render::figure_file(render::error_plot(synthetic_report(), 0), render::FigureFormat::kPng);
+  EXPECT_GT(decode_png(png).width, 600);
+}
+
 // ---- motionpred render ----
 
 class RenderCli : public ::testing::Test {
@@ -605,6 +704,58 @@ TEST_F(RenderCli, BadInputsGiveOneLineAndNoFile) {
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
   expect_error(testing::run_command(other + dir.path("c.svg") + " --skeleton h36m"),
                "raw_dim is 117 but the h36m skeleton needs 99", dir.path("c.svg"));
+}
+
+// A CMU data folder with one short test file (76 frames after every second row) and the
+// small CMU-shaped evaluation fixture.
+class EvalPlotCli : public RenderCli {
+ protected:
+  void SetUp() override {
+    RenderCli::SetUp();
+    if (IsSkipped()) return;
+    std::filesystem::create_directories(dir.path("data/test/walking"));
+    const Skeleton& sk = skeleton(SkeletonKind::kCmu);
+    testing::write_text(dir.path("data/test/walking/walking_1.txt"),
+                        format_pose_csv(random_poses(sk, 151, 9).data(), 151, 117));
+  }
+  testing::CommandResult eval(const std::string& args) {
+    return testing::run_command(testing::motionpred_path() + " eval -m " + std::string(CONVMOTION_FIXTURES_DIR) +
+                                "/eval/cmu_small.safetensors -d " + dir.path("data") + " " + args);
+  }
+};
+
+TEST_F(EvalPlotCli, TableAndJsonReportTheJointErrorAndThePlotIsWritten) {
+  const auto table = eval("--plot " + dir.path("errors.png"));
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("Euler angle error"), std::string::npos);
+  EXPECT_NE(table.out.find("mean per-joint position error (cmu skeleton units"), std::string::npos);
+  const Image png = decode_png(testing::read_text(dir.path("errors.png")));
+  EXPECT_GT(png.width, 300);
+
+  const auto js = eval("--json --plot " + dir.path("errors.svg") + " --plot-metric mpjpe");
+  ASSERT_EQ(js.exit_code, 0) << js.err;
+  const nlohmann::json j = nlohmann::json::parse(js.out);
+  EXPECT_EQ(j["metrics"], (nlohmann::json{"euler", "mpjpe"}));
+  for (const char* key : {"model", "zero_velocity", "model_mpjpe", "zero_velocity_mpjpe"}) {
+    ASSERT_TRUE(j["actions"]["walking"].contains(key)) << key;
+    ASSERT_TRUE(j["average"].contains(key)) << key;
+  }
+  EXPECT_GT(j["actions"]["walking"]["model_mpjpe"]["1000"].get<double>(), 0.0);
+  const auto doc = parse_xml(testing::read_text(dir.path("errors.svg")));
+  ASSERT_TRUE(doc);
+  int panels = 0;
+  for (const Node* g : doc->root.children[0]->all("g")) panels += g->attr("class") == "panel";
+  EXPECT_EQ(panels, 2);  // walking and the average
+  EXPECT_NE(testing::read_text(dir.path("errors.svg")).find("mean per-joint position error"), std::string::npos);
+}
+
+TEST_F(EvalPlotCli, BadPlotNameFailsBeforeTheEvaluation) {
+  const auto r = eval("--plot " + dir.path("errors.jpg"));
+  expect_error(r, "unknown output type \".jpg\" (.png or .svg)", dir.path("errors.jpg"));
+  EXPECT_EQ(r.out, "");
+  const auto m = eval("--plot " + dir.path("e.png") + " --plot-metric nope");
+  EXPECT_EQ(m.exit_code, 2) << m.err;  // a command-line error
+  EXPECT_FALSE(testing::file_exists(dir.path("e.png")));
 }
 
 }  // namespace
