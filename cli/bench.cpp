@@ -134,13 +134,15 @@ std::string fmt(double v, int decimals) {
   return buf;
 }
 
+// executed_flops_per_call: what the engine really computed per call (it reuses conv rows),
+// or a negative value when unknown (streaming).
 void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ordered_json settings, const Stats& s,
-            int sequences_per_call, const std::vector<double>& samples) {
+            int sequences_per_call, const std::vector<double>& samples, double executed_flops_per_call = -1.0) {
   const double per_sequence = s.median / sequences_per_call;
-  // Naive count (SPEC section 1): every short-term window encoded from scratch. The engine
-  // may execute fewer; the public API does not say how many, so no "executed" figure here.
+  // Naive count (SPEC section 1): every short-term window encoded from scratch.
   const double naive_flops = 2.0 * static_cast<double>(model.multiply_adds(o.horizon)) * sequences_per_call;
   const double gflops_naive = naive_flops / (s.median * 1e-3) / 1e9;
+  const double gflops_executed = executed_flops_per_call / (s.median * 1e-3) / 1e9;
   if (o.json) {
     nlohmann::ordered_json j = std::move(settings);
     j["latency_ms_median"] = s.median;
@@ -151,6 +153,10 @@ void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ord
     j["ms_per_sequence"] = per_sequence;
     j["gflops_naive_equivalent"] = gflops_naive;
     j["naive_flops_per_call"] = naive_flops;
+    if (executed_flops_per_call >= 0) {
+      j["gflops_executed"] = gflops_executed;
+      j["executed_flops_per_call"] = executed_flops_per_call;
+    }
     if (o.samples) j["samples_ms"] = samples;
     std::cout << j.dump() << "\n";
     return;
@@ -163,8 +169,11 @@ void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ord
             << fmt(s.max, 3) << ")\n"
             << "per sequence     " << fmt(per_sequence, 4) << " ms\n"
             << "GFLOP/s          " << fmt(gflops_naive, 2)
-            << " naive-equivalent (SPEC section 1 count, every window from scratch); executed: not reported "
-               "by the library\n";
+            << " naive-equivalent (SPEC section 1 count, every window from scratch)\n";
+  if (executed_flops_per_call >= 0)
+    std::cout << "GFLOP/s          " << fmt(gflops_executed, 2) << " executed (" << fmt(executed_flops_per_call / 1e6, 1)
+              << " MFLOP a call, " << fmt(100.0 * executed_flops_per_call / naive_flops, 1)
+              << "% of the naive count)\n";
 }
 
 void run_forecast_bench(const BenchOptions& o) {
@@ -187,11 +196,14 @@ void run_forecast_bench(const BenchOptions& o) {
 
   const int iterations = o.iterations > 0 ? o.iterations : auto_iterations(warm_ms, o.min_time);
   std::vector<double> ms(static_cast<size_t>(iterations));
+  const int64_t macs_before = forecaster.executed_multiply_adds();
   for (int i = 0; i < iterations; ++i) {
     const Clock::time_point t = Clock::now();
     forecaster.forecast(seeds.data(), o.batch, o.horizon, out.data());
     ms[i] = ms_since(t);
   }
+  const double executed_flops =
+      2.0 * static_cast<double>(forecaster.executed_multiply_adds() - macs_before) / iterations;
   nlohmann::ordered_json settings = {{"mode", "forecast"},
                              {"model", o.model},
                              {"batch", o.batch},
@@ -200,7 +212,7 @@ void run_forecast_bench(const BenchOptions& o) {
                              {"iterations", iterations},
                              {"warmup", o.warmup},
                              {"seeds", o.input.empty() ? "synthetic" : o.input}};
-  report(o, *model, std::move(settings), summarize(ms), o.batch, ms);
+  report(o, *model, std::move(settings), summarize(ms), o.batch, ms, executed_flops);
 }
 
 // One tick = push the newest frame + forecast(horizon): what a control loop pays per frame.
