@@ -21,6 +21,9 @@ set(CONVMOTION_SOURCES
   src/model.cpp
   src/forecaster.cpp
   src/streaming.cpp
+  src/incremental.cpp
+  src/reference_forward.cpp
+  src/thread_pool.cpp
   src/csv.cpp
   src/evaluation.cpp
   src/c_api.cpp
@@ -28,6 +31,7 @@ set(CONVMOTION_SOURCES
   src/joint_error.cpp
   src/kernels/im2col.cpp
   src/kernels/gemm.cpp
+  src/kernels/packed_gemm.cpp
   src/kernels/activation.cpp
   src/kernels/conv_naive.cpp)
 
@@ -52,6 +56,15 @@ target_compile_options(convmotion_warnings INTERFACE -Wall -Wextra -Wpedantic -W
 #   convmotion_shared  libconvmotion.so.<SOVERSION>; installed as convmotion::convmotion_shared
 # Installed, convmotion::convmotion is the shared one (cmake/convmotionConfig.cmake.in).
 add_library(convmotion_objects OBJECT ${CONVMOTION_SOURCES})
+# The engine's GEMM has an AVX-512 body chosen at run time (packed_gemm.cpp checks the CPU);
+# only that file is compiled for AVX-512, so the library still runs on any x86-64.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-mavx512f CONVMOTION_COMPILER_HAS_AVX512)
+if(CONVMOTION_COMPILER_HAS_AVX512 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_sources(convmotion_objects PRIVATE src/kernels/packed_gemm_avx512.cpp)
+  set_source_files_properties(src/kernels/packed_gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")
+  set_source_files_properties(src/kernels/packed_gemm.cpp PROPERTIES COMPILE_DEFINITIONS CONVMOTION_HAVE_AVX512_KERNEL)
+endif()
 set_target_properties(convmotion_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(convmotion_objects PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(convmotion_objects PRIVATE PkgConfig::OPENBLAS nlohmann_json::nlohmann_json Eigen3::Eigen

@@ -19,6 +19,7 @@ endfunction()
 convmotion_test(test_kernels test_kernels.cpp)
 convmotion_test(test_loader test_loader.cpp)
 convmotion_test(test_parity test_parity.cpp)
+convmotion_test(test_incremental test_incremental.cpp)
 convmotion_test(test_csv test_csv.cpp)
 # Eight threads sharing one Model (scripts/sanitize.sh also runs it under TSan).
 convmotion_test(test_threads test_threads.cpp)
