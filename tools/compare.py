@@ -329,6 +329,11 @@ def stats(ms):
 
 
 # ----------------------------------------------------------------------------- microbenchmarks
+def bench_key(name):
+    """Google Benchmark's name less the suffixes it adds (/repeats:N, /real_time)."""
+    return re.sub(r"(/repeats:\d+|/real_time)+$", "", name)
+
+
 def run_micro(bench_bin, min_time, repetitions, commands):
     """{name: {ms, FLOP/s, M, N, K}}: the fastest of `repetitions` runs of each benchmark
     (on a shared machine other work only ever adds time, so the minimum is the estimate of
@@ -343,7 +348,7 @@ def run_micro(bench_bin, min_time, repetitions, commands):
             raise Failure(f"{b['name']}: {b.get('error_message')}")
         if b.get("run_type", "iteration") != "iteration":
             continue
-        name = b.get("run_name", b["name"]).removesuffix("/real_time")
+        name = bench_key(b.get("run_name", b["name"]))
         scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b["time_unit"]]
         ms = b["real_time"] * scale
         if name not in res or ms < res[name]["ms"]:
@@ -476,7 +481,7 @@ def write_doc(path, r):
     add(f"- Seeds: {r['seed_source']}; the same {max(s['batches'])} seeds for the correctness check.")
     add(f"- Forecast: {s['horizon']} frames. Batches {', '.join(map(str, s['batches']))}; threads "
         f"{', '.join(map(str, s['threads']))}. {s['rounds']} rounds of about {s['seconds']} s per runtime and "
-        f"setting (at least 3 calls), {s['warmup']} untimed calls before each chunk.")
+        f"setting (at least 3 calls), {s['warmup']} untimed call{'s' * (s['warmup'] != 1)} before each chunk.")
     env = r["openblas_env"]
     if env:
         add(f"- OpenBLAS environment: {', '.join(f'`{k}={v}`' for k, v in env.items())} was set; the Python peers "
@@ -693,6 +698,7 @@ def write_plot(path, r):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     s = r["settings"]
     fig, ax = plt.subplots(figsize=(7.5, 4.8), dpi=120)
@@ -705,6 +711,10 @@ def write_plot(path, r):
             ax.plot(bs, ys, style, marker="o", color=colors[rt], label=f"{LABEL[rt]}, {t} thread{'s' * (t > 1)}")
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
+    plain = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}")
+    ax.yaxis.set_major_formatter(plain)
+    ax.yaxis.set_minor_formatter(plain)
+    ax.tick_params(axis="y", which="minor", labelsize=7)
     ax.set_xticks(s["batches"])
     ax.set_xticklabels([str(b) for b in s["batches"]])
     ax.set_xlabel("batch size (sequences per call)")

@@ -53,6 +53,12 @@ def test_breakdown_counts_and_sums():
     assert [s[0] for s in cem_shapes(cfg, cfg.window)] == [10, 5, 2]
 
 
+def test_bench_key_drops_google_benchmark_suffixes():
+    assert compare.bench_key("sgemm_peak/1024/t1/repeats:10/real_time") == "sgemm_peak/1024/t1"
+    assert compare.bench_key("gemm/short.conv2/row/b64/t2/real_time") == "gemm/short.conv2/row/b64/t2"
+    assert compare.bench_key("streaming_tick/h25") == "streaming_tick/h25"
+
+
 def test_stats_nearest_rank():
     s = compare.stats(list(range(1, 101)))
     assert s["median"] == pytest.approx(50.5) and s["p99"] == 99 and s["n"] == 100 and s["min"] == 1
