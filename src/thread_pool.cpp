@@ -18,62 +18,79 @@ inline void relax() {
 #endif
 }
 
+constexpr uint64_t kPartBits = 12, kPartMask = (uint64_t{1} << kPartBits) - 1;
+uint64_t generation_of(uint64_t s) { return s >> (2 * kPartBits); }
+int next_of(uint64_t s) { return static_cast<int>((s >> kPartBits) & kPartMask); }
+int parts_of(uint64_t s) { return static_cast<int>(s & kPartMask); }
+
 }  // namespace
 
 WorkerPool::WorkerPool(int threads) {
-  for (int k = 1; k < threads; ++k) workers_.emplace_back([this, k] { loop(k); });
+  for (int k = 1; k < threads; ++k) workers_.emplace_back([this] { loop(); });
 }
 
 WorkerPool::~WorkerPool() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_.store(true);
-    generation_.fetch_add(1);
+    state_.store((generation_of(state_.load()) + 1) << (2 * kPartBits));
   }
   start_.notify_all();
   for (std::thread& t : workers_) t.join();
 }
 
+void WorkerPool::claim_parts() {
+  uint64_t s = state_.load(std::memory_order_acquire);
+  while (next_of(s) < parts_of(s)) {
+    if (!state_.compare_exchange_weak(s, s + (uint64_t{1} << kPartBits), std::memory_order_acq_rel)) continue;
+    fn_(ctx_, next_of(s));
+    finished_.fetch_add(1);  // seq_cst: pairs with caller_sleeping_ (no lost wake-up)
+    s = state_.load(std::memory_order_acquire);
+  }
+}
+
 void WorkerPool::run(int n, void (*fn)(void*, int), void* ctx) {
-  if (n <= 1 || workers_.empty()) {
+  if (n <= 1 || workers_.empty() || n > static_cast<int>(kPartMask)) {
     for (int k = 0; k < n; ++k) fn(ctx, k);
     return;
   }
-  parts_ = n;
+  // The previous run has finished every part, so nobody reads these fields any more.
   fn_ = fn;
   ctx_ = ctx;
-  pending_.store(static_cast<int>(workers_.size()));
-  generation_.fetch_add(1);  // seq_cst: pairs with the workers' sleeping_workers_ increment
+  finished_.store(0);
+  const uint64_t generation = generation_of(state_.load()) + 1;
+  state_.store((generation << (2 * kPartBits)) | static_cast<uint64_t>(n));  // seq_cst publish
   if (sleeping_workers_.load() > 0) {
     std::lock_guard<std::mutex> lock(mu_);
     start_.notify_all();
   }
-  fn(ctx, 0);
-  for (int i = 0; i < kSpins && pending_.load(std::memory_order_acquire) > 0; ++i) relax();
-  if (pending_.load(std::memory_order_acquire) > 0) {
+  claim_parts();
+  // Only parts a worker claimed and is still running remain.
+  for (int i = 0; i < kSpins && finished_.load(std::memory_order_acquire) < n; ++i) relax();
+  if (finished_.load(std::memory_order_acquire) < n) {
     std::unique_lock<std::mutex> lock(mu_);
     caller_sleeping_.store(true);
-    done_.wait(lock, [this] { return pending_.load() == 0; });
+    done_.wait(lock, [&] { return finished_.load() >= n; });
     caller_sleeping_.store(false);
   }
 }
 
-void WorkerPool::loop(int k) {
-  // Generation 0 is the one before any run(): a worker that starts late must still see the
-  // first run's bump rather than take it as its starting point.
-  uint64_t seen = 0;
+void WorkerPool::loop() {
+  uint64_t seen = 0;  // the generation last worked on; 0 is the one before any run()
   while (true) {
-    for (int i = 0; i < kSpins && generation_.load(std::memory_order_acquire) == seen; ++i) relax();
-    if (generation_.load(std::memory_order_acquire) == seen) {
+    for (int i = 0; i < kSpins && generation_of(state_.load(std::memory_order_acquire)) == seen; ++i) relax();
+    if (generation_of(state_.load(std::memory_order_acquire)) == seen) {
       std::unique_lock<std::mutex> lock(mu_);
       sleeping_workers_.fetch_add(1);
-      start_.wait(lock, [&] { return generation_.load() != seen; });
+      start_.wait(lock, [&] { return generation_of(state_.load()) != seen; });
       sleeping_workers_.fetch_sub(1);
     }
-    seen = generation_.load(std::memory_order_acquire);
     if (stop_.load()) return;
-    if (k < parts_) fn_(ctx_, k);
-    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1 && caller_sleeping_.load()) {
+    seen = generation_of(state_.load(std::memory_order_acquire));
+    const int before = finished_.load();
+    claim_parts();
+    // The caller may be asleep waiting for a part this worker finished.
+    if (finished_.load() != before && caller_sleeping_.load()) {
       std::lock_guard<std::mutex> lock(mu_);
       done_.notify_one();
     }

@@ -1,6 +1,8 @@
 // A fixed team of worker threads that stay alive across calls, so a forecast pays no thread
 // start-up and allocates nothing. Workers spin briefly before sleeping: a forecast at batch 1
 // forks and joins a few hundred times, and waking a sleeping thread costs more than a GEMM.
+// Parts are claimed, not assigned: whoever is free takes the next one, so when a worker is
+// descheduled (a busy machine) the caller does its part instead of waiting for it.
 #pragma once
 
 #include <atomic>
@@ -21,23 +23,28 @@ class WorkerPool {
   WorkerPool& operator=(const WorkerPool&) = delete;
 
   int size() const { return static_cast<int>(workers_.size()) + 1; }
-  // Runs fn(ctx, k) for k in [0, n), n <= size(), k = 0 on the calling thread; returns when
-  // every part has finished. One run at a time.
+  // Runs fn(ctx, k) once for every k in [0, n), on the calling thread and the workers;
+  // returns when every part has finished. One run at a time.
   void run(int n, void (*fn)(void*, int), void* ctx);
 
  private:
-  void loop(int k);
+  void loop();
 
   std::vector<std::thread> workers_;
   std::mutex mu_;
   std::condition_variable start_, done_;
-  std::atomic<uint64_t> generation_{0};
-  std::atomic<int> pending_{0};
+  // Claims and runs parts of the run published in state_ until none is left. A worker that
+  // wakes up late finds its run over (another generation, or no part left) and does nothing:
+  // nobody ever waits for a descheduled thread that holds no part.
+  void claim_parts();
+
+  // [generation : 40 | next part : 12 | parts : 12], updated with compare-and-swap.
+  std::atomic<uint64_t> state_{0};
+  std::atomic<int> finished_{0};  // parts done in the current run
   std::atomic<int> sleeping_workers_{0};
   std::atomic<bool> caller_sleeping_{false};
   std::atomic<bool> stop_{false};
-  // Written by run() before the generation is bumped, read by workers after they see it.
-  int parts_ = 0;
+  // Written by run() before state_ is published, read by whoever claims a part of it.
   void (*fn_)(void*, int) = nullptr;
   void* ctx_ = nullptr;
 };
