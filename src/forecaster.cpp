@@ -1,7 +1,7 @@
 // Forecaster: splits a batch over worker threads, each running its own ForecastEngine
 // (incremental.cpp) on a contiguous slice of the sequences.
 #include <algorithm>
-#include <mutex>
+#include <thread>
 
 #include "incremental.hpp"
 #include "kernels/kernels.hpp"

@@ -85,8 +85,9 @@ class CONVMOTION_API Model {
 // Runs forecasts. All scratch memory is allocated by the constructor for up to `max_batch`
 // sequences; forecast() allocates nothing (larger batches run in chunks of max_batch).
 // A batch is split over `threads` worker threads owned by this object (0: one per hardware
-// thread); results do not depend on the thread count. Not safe to call from two threads at
-// once: give each thread its own Forecaster over the shared Model.
+// thread); with max_batch 1 they share each layer's output columns instead. Results are
+// bit-identical whatever the batch size or thread count. Not safe to call from two threads
+// at once: give each thread its own Forecaster over the shared Model.
 class CONVMOTION_API Forecaster {
  public:
   explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1, int threads = 0);
