@@ -34,6 +34,11 @@ TEST(BenchCli, ForecastJsonIsConsistent) {
   EXPECT_LE(p99, j["latency_ms_max"].get<double>());
   EXPECT_DOUBLE_EQ(j["ms_per_sequence"].get<double>(), median / 3);
   ASSERT_EQ(j["samples_ms"].size(), 12u);
+  // The engine's own count of the work done: positive, never more than the naive count.
+  const double executed = j["executed_flops_per_call"], naive = j["naive_flops_per_call"];
+  EXPECT_GT(executed, 0.0);
+  EXPECT_LE(executed, naive);
+  EXPECT_NEAR(j["gflops_executed"].get<double>(), executed / (median * 1e6), 1e-9 * executed / (median * 1e6));
   // gflops = naive FLOPs of one call / median seconds
   EXPECT_NEAR(j["gflops_naive_equivalent"].get<double>(), j["naive_flops_per_call"].get<double>() / (median * 1e6),
               1e-9 * j["gflops_naive_equivalent"].get<double>());
@@ -46,6 +51,7 @@ TEST(BenchCli, StreamingJson) {
   EXPECT_EQ(j["iterations"], 30);
   EXPECT_GT(j["latency_ms_median"].get<double>(), 0.0);
   EXPECT_FALSE(j.contains("samples_ms"));
+  EXPECT_FALSE(j.contains("gflops_executed"));  // StreamingForecaster does not count its work
 }
 
 TEST(BenchCli, SeedsFromInputFile) {

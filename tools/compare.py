@@ -569,15 +569,19 @@ def write_doc(path, r):
             f"`forecast({s['horizon']})` on the calling thread: median {st['median']:.3f} ms, p99 {st['p99']:.3f} ms "
             f"over {st['n']} ticks" + (f", against {one:.3f} ms for a batch-1 forecast on 1 thread." if one else "."))
         add("")
-    add("## Naive-equivalent GFLOP/s")
+    add("## GFLOP/s")
     add("")
-    add("2 x the naive multiply-add count (every short-term window from scratch, SPEC section 1) x batch / "
-        "median time. " + r["executed_note"])
+    add("Naive-equivalent: 2 x the naive multiply-add count (every short-term window from scratch, SPEC "
+        "section 1) x batch / median time, the same yardstick for all four. " + r["executed_note"])
     add("")
-    add("| batch | threads | " + " | ".join(LABEL[rt] for rt in RUNTIMES) + " |")
-    add("|---|---|" + "---|" * len(RUNTIMES))
+    ex = r.get("executed_macs") or {}
+    add("| batch | threads | " + " | ".join(LABEL[rt] for rt in RUNTIMES) + (" | motionpred executed |" if ex else " |"))
+    add("|---|---|" + "---|" * (len(RUNTIMES) + bool(ex)))
     for (b, t) in r["configs"]:
         cells = [fmt(2 * r["naive_macs"] * b / (r["timing"][rt, b, t]["median"] * 1e-3) / 1e9, 1) for rt in RUNTIMES]
+        if ex:
+            cells.append(fmt(2 * ex[b] * b / (r["timing"]["motionpred", b, t]["median"] * 1e-3) / 1e9, 1)
+                         if b in ex else "—")
         add(f"| {b} | {t} | " + " | ".join(cells) + " |")
     add("")
     if r["micro"] is not None:
@@ -850,6 +854,7 @@ def main(argv=None):
                 else:
                     per_call[rt, b, t] = float(np.median(time_calls(peers.call(rt, b, t), 2, 1)))
         samples = {k: [] for k in per_call}
+        executed = {}  # batch -> multiply-adds the engine executed per sequence
         round_medians = {k: [] for k in per_call}
         stream_samples = []
         for rnd in range(a.rounds):
@@ -864,6 +869,8 @@ def main(argv=None):
                         j = json.loads(run(bench_cmd(motionpred, model_path, b, t, a.horizon, n, a.warmup),
                                            record=commands, timeout=120 + 20 * expect_s)[0])
                         ms = j["samples_ms"]
+                        if "executed_flops_per_call" in j:
+                            executed[b] = j["executed_flops_per_call"] / b / 2
                     else:
                         ms = time_calls(peers.call(rt, b, t), n, a.warmup)
                     samples[rt, b, t] += ms
@@ -877,8 +884,16 @@ def main(argv=None):
         for k, ms in samples.items():
             r["timing"][k] = dict(stats(ms), lo=min(round_medians[k]), hi=max(round_medians[k]))
         r["streaming"] = stats(stream_samples)
-        r["executed_note"] = ("The library does not report the multiply-adds it actually executes, so only the "
-                              "naive-equivalent rate is given (an exact incremental engine executes fewer).")
+        r["executed_macs"] = executed
+        if executed:
+            r["executed_note"] = ("motionpred's executed rate uses the multiply-adds the engine counted itself "
+                                  "(`Forecaster::executed_multiply_adds`, reported by `motionpred bench --json`): " +
+                                  ", ".join(f"batch {b}: {m / 1e9:.3f} G per sequence "
+                                            f"({100 * m / r['naive_macs']:.0f} % of the naive count)"
+                                            for b, m in sorted(executed.items())) + ".")
+        else:
+            r["executed_note"] = ("This motionpred does not report the multiply-adds it executes, so only the "
+                                  "naive-equivalent rate is given.")
         for (b, t) in configs:
             log("  b%-3d t%d  " % (b, t) + "  ".join(f"{rt} {r['timing'][rt, b, t]['median']:.3f}" for rt in RUNTIMES))
 

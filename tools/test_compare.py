@@ -101,7 +101,7 @@ def results(tmp_path, with_micro):
          "seed_source": "synthetic", "onnx_exporter": "x", "ov_default_precision": "bf16", "blas": [],
          "agreement": {rt: {"abs": 1e-6, "rel": 1e-7} for rt in compare.RUNTIMES}, "configs": configs,
          "timing": timing, "streaming": {"median": 0.5, "p99": 1.0, "n": 10, "min": 0.4},
-         "executed_note": "naive only.", "rss": [(1, 2048, "time -v motionpred predict")],
+         "executed_note": "naive only.", "executed_macs": {1: 73_000_000}, "rss": [(1, 2048, "time -v motionpred predict")],
          "versions": {"torch": "1"}, "micro": None}
     if with_micro:
         micro = {**fake_micro(cfg, 1, 1), **fake_micro(cfg, 64, 1), **fake_micro(cfg, 1, 2), **fake_micro(cfg, 64, 2)}
@@ -128,6 +128,9 @@ def test_document_renders_every_section(tmp_path, with_micro):
     assert "| 1 | 2 | motionpred (convmotion) | 0.500 | 1.000 | 0.500–0.500 | 0.250 | 0.5000 | 0.500 | 0.500 |" in text
     assert "batch 1 median latency 0.500 x the fastest peer's (target ≤ 0.2: not met)" in text
     assert "--batch B --threads T" in text and "--iterations N" in text
+    # GFLOP/s: naive 2 * 0.292 G / 1 ms for motionpred at batch 1, 1 thread; executed 2 * 0.073 G / 1 ms
+    assert "| 1 | 1 | 584.0 | 292.0 | 194.7 | 146.0 | 146.0 |" in text
+    assert "| 64 | 2 | 1168.0 | 584.0 | 389.3 | 292.0 | — |" in text
 
 
 def test_plot_is_written(tmp_path):
