@@ -555,6 +555,14 @@ def write_doc(path, r):
             f"{'met' if b1 <= 0.2 else 'not met'}); batch 64 ms per sequence {b64:.3f} x (target ≤ 0.5: "
             f"{'met' if b64 <= 0.5 else 'not met'}).")
         add("")
+        add("What bounds batch 1: the exact forecast still executes the multiply-adds listed under "
+            "GFLOP/s below (about 46 % of the naive count: the long-term encoder once, one new conv row "
+            "per layer per step, the fully connected layers every step). Divided by this machine's "
+            "2-thread sgemm ceiling (Roofline) that is a floor on the latency of any exact float32 "
+            "engine; a fifth of the fastest peer's latency lies below that floor unless the peers run "
+            "far from their best. Reaching it needs less arithmetic (bfloat16/AMX, not exact) rather "
+            "than faster float32 kernels.")
+        add("")
     add(f"![latency per sequence vs batch size]({os.path.basename(r['plot_path'])})")
     add("")
     add(f"`{os.path.basename(r['plot_path'])}`: median ms per sequence against batch size, solid = "
