@@ -418,6 +418,7 @@ TEST_F(CliBadInput, DivergingForecastWritesNothing) {
   const CommandResult r = motionpred("predict -q -H 25 --model " + quote(model) + " --input " +
                                      quote(dir_.path("seed.csv")) + " --output " + quote(out));
   expect_one_line_error(r, {dir_.path("seed.csv") + ": the forecast diverged: frame ", "is not finite; nothing was written"});
+  std::printf("[ diverge ] %s", r.err.c_str());
   EXPECT_FALSE(testing::file_exists(out));
   EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"diverging.safetensors", "seed.csv"}));
 }
