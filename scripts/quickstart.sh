@@ -9,7 +9,7 @@ model=weights/cmu.safetensors
 sample=data/samples/walking_1.txt   # CMU test sequence walking_1 (117 numbers a frame)
 
 bash scripts/install-deps.sh
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCONVMOTION_BUILD_TESTS=OFF >/dev/null
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$build" -j "$(nproc)" --target motionpred
 
 if [ ! -f "$model" ]; then
