@@ -392,8 +392,9 @@ TEST_F(CliBadInput, UnknownOptionAndBadValues) {
   expect_one_line_error(motionpred("no-such-command"), {"subcommand"}, 2);
 }
 
-// A model that diverges within the horizon: fc2 weights of 1e29 make x_hat ~1e29 at the
-// first step and overflow float at the second. The CLI refuses to write non-finite values.
+// A model that diverges within the horizon: fc2 weights of up to 1e29 give a finite first
+// frame and overflow float a few steps later (frame 6 when measured). The CLI refuses to
+// write non-finite values.
 TEST_F(CliBadInput, DivergingForecastWritesNothing) {
   testing::TensorFileSpec spec = testing::random_model(testing::small_config(), 3);
   testing::RawTensor& fc2 = spec.tensors["decoder.fc2.weight"];
