@@ -21,10 +21,11 @@ constexpr int kMaxKernel = 64;            // kernel and stride extents
 constexpr int kMaxClasses = 1024;         // entries of config.classes
 constexpr size_t kMaxClassName = 256;     // bytes of one class name
 constexpr size_t kMaxConfigBytes = 256u << 10;  // the config JSON text (a real one is < 1 KiB)
-// Forecast scratch memory of one sequence (activations, im2col patches, windows), computed
-// from the config at load time. The CMU model needs about 1 MiB; a config far beyond this is
-// refused here instead of failing, or exhausting memory, when a Forecaster is built.
-constexpr int64_t kMaxScratchBytesPerSequence = int64_t{256} << 20;
+// Forecast scratch memory of one sequence (activations, im2col patches, windows), counted
+// from the config at load time. The CMU model counts 0.96 MiB (the engine's caches hold a few
+// times the count: 5.2 MiB at max_batch 1); a config far beyond this is refused here instead
+// of failing, or exhausting memory, when a Forecaster is built.
+constexpr int64_t kMaxScratchBytesPerSequence = int64_t{64} << 20;
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) { throw Error(path + ": " + what); }
 

@@ -681,19 +681,19 @@ TEST_F(Loader, ConfigWhoseScratchMemoryIsAbsurd) {
   c["stride"] = {1, 1};
   c["channels"] = {1, 1, 1};
   expect_config_rejected(c, {"config: the im2col patches of the long-term conv1 of one sequence would take "
-                             "4294967296 floats, over the limit of 67108864 (256 MiB)"});
+                             "4294967296 floats, over the limit of 16777216 (64 MiB)"});
   c["channels"] = {65536, 65536, 65536};
   c["kernel"] = {64, 64};
   c["stride"] = {1, 1};
   c["padding"] = "same";
   expect_config_rejected(c, {"config: the im2col patches of the long-term conv1 of one sequence would take"});
   c["kernel"] = {1, 1};
-  c["seed_length"] = c["long_frames"] = c["window"] = 8192;
-  c["raw_dim"] = 16384;
-  c["input_dim"] = 8192;
+  c["seed_length"] = c["long_frames"] = c["window"] = 4096;
+  c["raw_dim"] = 8192;
+  c["input_dim"] = 4096;  // every conv buffer exactly at the limit, the raw seed over it
   c["channels"] = {1, 1, 1};
-  expect_config_rejected(c, {"config: the raw seed of one sequence would take 134217728 floats"});
-  c["raw_dim"] = c["input_dim"] = 8000;
+  expect_config_rejected(c, {"config: the raw seed of one sequence would take 33554432 floats"});
+  c["raw_dim"] = c["input_dim"] = 4000;
   expect_config_rejected(c, {"config: forecast scratch memory of one sequence would take", "over the limit"});
 }
 
