@@ -49,17 +49,7 @@ nlohmann::json cmu_config() {
 // model's do (non-finite values could change the timing).
 std::shared_ptr<const cm::Model> cmu_shaped_model() {
   cm::testing::TensorFileSpec spec = cm::testing::random_model(cmu_config(), 7);
-  uint32_t seed = 100;
-  for (auto& [name, t] : spec.tensors) {
-    if (name.rfind("norm.", 0) == 0 || t.shape.size() < 2) continue;
-    size_t n = 1, fan_in = 1;
-    for (size_t i = 0; i < t.shape.size(); ++i) {
-      n *= static_cast<size_t>(t.shape[i]);
-      if (i > 0) fan_in *= static_cast<size_t>(t.shape[i]);
-    }
-    const float a = 1.f / std::sqrt(static_cast<float>(fan_in));
-    t = cm::testing::f32_tensor(t.shape, cm::testing::random_floats(n, ++seed, -a, a));
-  }
+  cm::testing::rescale_to_fan_in(spec, 100);
   static cm::testing::TempDir dir;  // lives until exit; the model is read once at start
   const std::string path = dir.path("cmu_shaped.safetensors");
   cm::testing::write_bytes(path, cm::testing::serialize(spec));

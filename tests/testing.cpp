@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -113,6 +114,19 @@ TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed, float g
   spec.tensors["norm.std"] = f32_tensor({raw_dim}, stdv);
   spec.tensors["norm.dims_to_use"] = i64_tensor({c.input_dim}, dims);
   return spec;
+}
+
+void rescale_to_fan_in(TensorFileSpec& spec, uint32_t seed) {
+  for (auto& [name, t] : spec.tensors) {
+    if (name.rfind("norm.", 0) == 0 || t.shape.size() < 2) continue;
+    size_t n = 1, fan_in = 1;
+    for (size_t i = 0; i < t.shape.size(); ++i) {
+      n *= static_cast<size_t>(t.shape[i]);
+      if (i > 0) fan_in *= static_cast<size_t>(t.shape[i]);
+    }
+    const float a = 1.f / std::sqrt(static_cast<float>(fan_in));
+    t = f32_tensor(t.shape, random_floats(n, ++seed, -a, a));
+  }
 }
 
 std::vector<char> serialize(const TensorFileSpec& spec) {

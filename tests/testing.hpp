@@ -31,6 +31,10 @@ nlohmann::json small_config(bool same = false);
 // Weights are uniform in +-(a per-layer scale) x `gain`; gain 1 keeps a forecast of a few
 // dozen frames bounded for small channel counts, wider models want less.
 TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed = 1, float gain = 1.f);
+// Redraws every weight matrix (rank >= 2, norm.* excluded) uniform in +-1/sqrt(fan_in),
+// PyTorch's default init range: keeps autoregressive forecasts of full-width models finite,
+// which random_model's fixed ranges (meant for tiny layers) do not. Deterministic in `seed`.
+void rescale_to_fan_in(TensorFileSpec& spec, uint32_t seed);
 // Bytes of a safetensors file; header offsets laid out contiguously in map order.
 std::vector<char> serialize(const TensorFileSpec& spec);
 void write_bytes(const std::string& path, const std::vector<char>& bytes);
