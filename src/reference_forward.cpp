@@ -66,17 +66,19 @@ void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch,
     std::memcpy(window.data() + b * window_stride, seed.data() + b * seed_stride + (c.seed_length - c.window) * D,
                 window_stride * sizeof(float));
   std::vector<float> h(static_cast<size_t>(batch) * c.decoder_hidden), x(static_cast<size_t>(batch) * D);
+  const std::vector<float> fc1_long = unpack(m.decoder_fc1_long.weight), fc1_short = unpack(m.decoder_fc1_short.weight),
+                           fc2 = unpack(m.decoder_fc2.weight);
   for (int step = 0; step < horizon; ++step) {
     const std::vector<float> z_short = encode(m.short_encoder, c.leaky_slope, window.data(), window_stride, batch);
     for (int b = 0; b < batch; ++b) {
       // fc1 over concat(z_long, z_short), written out as the two halves.
       kernels::gemm(1, c.decoder_hidden, c.hidden, z_long.data() + static_cast<size_t>(b) * m.long_encoder.fc.out,
-                    unpack(m.decoder_fc1_long.weight).data(), h.data() + static_cast<size_t>(b) * c.decoder_hidden);
+                    fc1_long.data(), h.data() + static_cast<size_t>(b) * c.decoder_hidden);
     }
-    kernels::gemm(batch, c.decoder_hidden, c.hidden, z_short.data(), unpack(m.decoder_fc1_short.weight).data(), h.data(),
+    kernels::gemm(batch, c.decoder_hidden, c.hidden, z_short.data(), fc1_short.data(), h.data(),
                   /*accumulate=*/true);
     kernels::bias_leaky_relu(h.data(), batch, c.decoder_hidden, m.decoder_fc1_long.bias.data(), c.leaky_slope);
-    kernels::gemm(batch, D, c.decoder_hidden, h.data(), unpack(m.decoder_fc2.weight).data(), x.data());
+    kernels::gemm(batch, D, c.decoder_hidden, h.data(), fc2.data(), x.data());
     kernels::add_bias(x.data(), batch, D, m.decoder_fc2.bias.data());
     for (int b = 0; b < batch; ++b) {
       float* win = window.data() + b * window_stride;
