@@ -220,7 +220,7 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
   }
 }
 
-void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out) {
+const float* EncoderCache::features(const FrameStore& frames, const int64_t* starts, int n, int batch) {
   observed_ = frames.observed();
   for (int l = 0; l < 3; ++l) run_layer(frames, l, starts, n, batch);
   // Flatten: the rows of the last layer side by side, in the (time, dim, channel) order the
@@ -232,6 +232,11 @@ void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n
       float* dst = fc_in_.data() + (static_cast<size_t>(i) * batch + b) * enc_.fc.in;
       for (int r = 0; r < rows; ++r) std::memcpy(dst + r * rf, row_of(2, starts, i, r, b), rf * sizeof(float));
     }
+  return fc_in_.data();
+}
+
+void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out) {
+  features(frames, starts, n, batch);
   macs_ += static_cast<int64_t>(n) * batch * enc_.fc.in * enc_.fc.out;
   parallel_packed_gemm(team_, n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false,
                        {enc_.fc.bias.data(), false, 0.f});
@@ -298,9 +303,10 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
   starts_[0] = first_frame;
   long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
   const int zl = m_.long_encoder.fc.out;
+  const bool folded = m_.short_fc1.in > 0;
   decoder_macs_ += static_cast<int64_t>(batch) * H * dec;
   parallel_packed_gemm(team_, batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
-                       {m_.decoder_fc1_long.bias.data(), false, 0.f});
+                       {folded ? m_.fc1_folded_bias.data() : m_.decoder_fc1_long.bias.data(), false, 0.f});
 
   const int64_t first_window = first_frame + c.seed_length - c.window;
   const int64_t first_predicted = first_frame + c.seed_length;
@@ -308,14 +314,23 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
   for (int step = 0; step < horizon;) {
     const int n = std::min(block_, horizon - step);
     for (int i = 0; i < n; ++i) starts_[i] = first_window + step + i;
-    short_.encode(frames_, starts_.data(), n, batch, z_short_.data());
     // h = leaky_relu(fc1(concat(z_long, z_short))), x_hat = fc2(h) + last frame.
     for (int i = 0; i < n; ++i)
       std::memcpy(decoder_h_.data() + static_cast<size_t>(i) * batch * dec, decoder_base_.data(),
                   sizeof(float) * batch * dec);
-    decoder_macs_ += static_cast<int64_t>(n) * batch * (static_cast<int64_t>(H) * dec + static_cast<int64_t>(dec) * D);
-    parallel_packed_gemm(team_, n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
-                         /*accumulate=*/true, {nullptr, true, c.leaky_slope});
+    const kernels::Epilogue leaky{nullptr, true, c.leaky_slope};
+    if (folded) {  // z_short is never formed: features * (short.fc * fc1's z_short half)
+      const float* features = short_.features(frames_, starts_.data(), n, batch);
+      decoder_macs_ += static_cast<int64_t>(n) * batch * m_.short_fc1.in * dec;
+      parallel_packed_gemm(team_, n * batch, features, m_.short_fc1.in, m_.short_fc1.weight, decoder_h_.data(), dec,
+                           /*accumulate=*/true, leaky);
+    } else {
+      short_.encode(frames_, starts_.data(), n, batch, z_short_.data());
+      decoder_macs_ += static_cast<int64_t>(n) * batch * H * dec;
+      parallel_packed_gemm(team_, n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
+                           /*accumulate=*/true, leaky);
+    }
+    decoder_macs_ += static_cast<int64_t>(n) * batch * dec * D;
     parallel_packed_gemm(team_, n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false,
                          {m_.decoder_fc2.bias.data(), false, 0.f});
     // The residual chains the block's frames in order: frame t = decoder(t) + frame t-1.

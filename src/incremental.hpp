@@ -71,6 +71,9 @@ class EncoderCache {
   // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
   // out[(i * batch + b) * fc.out ...].
   void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out);
+  // The same windows' conv features before the FC, (i * batch + b) x fc.in; valid until the
+  // next call.
+  const float* features(const FrameStore& frames, const int64_t* starts, int n, int batch);
   size_t bytes() const;
   int64_t rows_computed() const { return rows_computed_; }  // conv rows, summed over layers
   int64_t multiply_adds() const { return macs_; }           // executed, since construction

@@ -281,6 +281,31 @@ void pack_encoder(const SafetensorsFile& f, const std::string& prefix, int fc_ou
   enc->fc.bias = finite_f32(f, prefix + ".fc.bias");
 }
 
+// short.fc then fc1's z_short half, as one features x decoder_hidden matrix, when that is
+// fewer multiply-adds per step than the two (always, unless decoder_hidden is far above
+// hidden). The product is taken in double and rounded once.
+void fold_short_fc_into_fc1(Model::Impl* m) {
+  const DenseLayer& fc = m->short_encoder.fc;
+  const DenseLayer& half = m->decoder_fc1_short;
+  const int64_t features = fc.in, hidden = fc.out, dec = half.out;
+  if (features * dec >= features * hidden + hidden * dec) return;
+  const std::vector<float> a32 = kernels::unpack_b(fc.weight), b32 = kernels::unpack_b(half.weight);
+  const std::vector<double> a(a32.begin(), a32.end()), b(b32.begin(), b32.end());
+  std::vector<double> product(static_cast<size_t>(features * dec));
+  kernels::gemm_f64(fc.in, half.out, fc.out, a.data(), b.data(), product.data());
+  const std::vector<float> folded(product.begin(), product.end());
+  m->short_fc1.in = fc.in;
+  m->short_fc1.out = half.out;
+  m->short_fc1.weight = kernels::pack_b(folded.data(), fc.in, half.out);
+  m->fc1_folded_bias.resize(static_cast<size_t>(dec));
+  for (int64_t o = 0; o < dec; ++o) {
+    double sum = m->decoder_fc1_long.bias[static_cast<size_t>(o)];
+    for (int64_t j = 0; j < hidden; ++j)
+      sum += static_cast<double>(fc.bias[static_cast<size_t>(j)]) * b[static_cast<size_t>(j * dec + o)];
+    m->fc1_folded_bias[static_cast<size_t>(o)] = static_cast<float>(sum);
+  }
+}
+
 int64_t encoder_macs(const ConvEncoder& e) {
   int64_t macs = 0;
   for (const auto& s : e.conv) macs += static_cast<int64_t>(s.positions()) * s.patch() * s.out_c;
@@ -375,6 +400,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
   impl->decoder_fc2 =
       pack_dense(finite_f32(f, "decoder.fc2.weight"), finite_f32(f, "decoder.fc2.bias"), cfg.input_dim,
                  cfg.decoder_hidden);
+  fold_short_fc_into_fc1(impl.get());
 
   Normalizer& norm = impl->norm;
   norm.mean = finite_f32(f, "norm.mean");

@@ -46,6 +46,12 @@ struct Model::Impl {
   DenseLayer decoder_fc1_long;   // hidden x decoder_hidden, with fc1's bias
   DenseLayer decoder_fc1_short;  // hidden x decoder_hidden, no bias
   DenseLayer decoder_fc2;        // decoder_hidden x input_dim
+  // Nothing nonlinear lies between short.fc and fc1's z_short half, so where it saves work
+  // the engine multiplies the short encoder's features by their product instead:
+  // fc1(z_long, z_short) = z_long * decoder_fc1_long + fc1_folded_bias + features * short_fc1.
+  // Folded in double at load time; empty (short_fc1.in == 0) when folding would cost more.
+  DenseLayer short_fc1;                // short features x decoder_hidden, no bias
+  std::vector<float> fc1_folded_bias;  // fc1.bias + short.fc.bias * fc1's z_short half
   Normalizer norm;
 };
 

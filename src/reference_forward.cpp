@@ -15,14 +15,6 @@ namespace convmotion {
 namespace {
 
 // The packed weights back in plain K x N row-major form, for cblas_sgemm.
-std::vector<float> unpack(const kernels::PackedMatrix& p) {
-  std::vector<float> b(static_cast<size_t>(p.k) * p.n);
-  for (int k = 0; k < p.k; ++k)
-    for (int j = 0; j < p.n; ++j)
-      b[static_cast<size_t>(k) * p.n + j] = p.data[(static_cast<size_t>(j / kernels::kPanel) * p.k + k) * kernels::kPanel + j % kernels::kPanel];
-  return b;
-}
-
 // CEM forward for `batch` sequences; sequence b starts at x + b * x_stride.
 std::vector<float> encode(const ConvEncoder& enc, float slope, const float* x, size_t x_stride, int batch) {
   std::vector<float> in(x, x + x_stride * batch), col, y;
@@ -34,13 +26,14 @@ std::vector<float> encode(const ConvEncoder& enc, float slope, const float* x, s
     for (int b = 0; b < batch; ++b)
       kernels::im2col(s, in.data() + b * in_stride, 0, s.out_t, col.data() + b * positions * s.patch());
     y.assign(batch * positions * s.out_c, 0.f);
-    kernels::gemm(batch * s.positions(), s.out_c, s.patch(), col.data(), unpack(enc.conv_weight[l]).data(), y.data());
+    kernels::gemm(batch * s.positions(), s.out_c, s.patch(), col.data(), kernels::unpack_b(enc.conv_weight[l]).data(),
+                  y.data());
     kernels::bias_leaky_relu(y.data(), batch * s.positions(), s.out_c, nullptr, slope);
     in.swap(y);
     in_stride = positions * s.out_c;
   }
   std::vector<float> out(static_cast<size_t>(batch) * enc.fc.out);
-  kernels::gemm(batch, enc.fc.out, enc.fc.in, in.data(), unpack(enc.fc.weight).data(), out.data());
+  kernels::gemm(batch, enc.fc.out, enc.fc.in, in.data(), kernels::unpack_b(enc.fc.weight).data(), out.data());
   kernels::add_bias(out.data(), batch, enc.fc.out, enc.fc.bias.data());
   return out;
 }
@@ -66,8 +59,9 @@ void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch,
     std::memcpy(window.data() + b * window_stride, seed.data() + b * seed_stride + (c.seed_length - c.window) * D,
                 window_stride * sizeof(float));
   std::vector<float> h(static_cast<size_t>(batch) * c.decoder_hidden), x(static_cast<size_t>(batch) * D);
-  const std::vector<float> fc1_long = unpack(m.decoder_fc1_long.weight), fc1_short = unpack(m.decoder_fc1_short.weight),
-                           fc2 = unpack(m.decoder_fc2.weight);
+  const std::vector<float> fc1_long = kernels::unpack_b(m.decoder_fc1_long.weight),
+                           fc1_short = kernels::unpack_b(m.decoder_fc1_short.weight),
+                           fc2 = kernels::unpack_b(m.decoder_fc2.weight);
   for (int step = 0; step < horizon; ++step) {
     const std::vector<float> z_short = encode(m.short_encoder, c.leaky_slope, window.data(), window_stride, batch);
     for (int b = 0; b < batch; ++b) {

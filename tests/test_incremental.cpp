@@ -93,11 +93,14 @@ TEST(Incremental, EqualsPlainPathForOtherGeometries) {
       {"same, odd window", {{"padding", "same"}, {"window", 13}, {"long_frames", 27}, {"seed_length", 30}}},
       {"same, window == seed", {{"padding", "same"}, {"window", 30}, {"long_frames", 30}, {"seed_length", 30}}},
       {"same, kernel 3 stride 2 (padding before)", {{"padding", "same"}, {"kernel", {3, 5}}, {"window", 17}}},
-      // This random model diverges (|x| > 1000 by frame 70, where rounding differences grow
-      // past 1e-5): compare while it is still sane.
-      {"valid, kernel 3 stride 1", {{"kernel", {3, 7}}, {"stride", {1, 2}}, {"window", 12}}, 40},
+      // This random model diverges (|x| > 100 by frame 33, > 1000 by frame 70), and rounding
+      // differences grow with it past 1e-5: compare while it is still sane.
+      {"valid, kernel 3 stride 1", {{"kernel", {3, 7}}, {"stride", {1, 2}}, {"window", 12}}, 25},
       {"valid, kernel 2 stride 3", {{"kernel", {2, 7}}, {"stride", {3, 2}}, {"window", 40}}},
       {"same, tiny window", {{"padding", "same"}, {"window", 1}, {"long_frames", 1}, {"seed_length", 2}}},
+      // 10 features x 64 > 10 x 8 + 8 x 64 multiply-adds: short.fc stays apart from fc1.
+      // Diverges like the one above (|x| > 100 by frame 70).
+      {"valid, decoder too wide to fold", {{"decoder_hidden", 64}}, 33},
   };
   for (const Case& c : cases) {
     nlohmann::json config = testing::small_config(c.patch.value("padding", "valid") == "same");
@@ -105,6 +108,18 @@ TEST(Incremental, EqualsPlainPathForOtherGeometries) {
     const auto model = load_json_model(config, dir);
     expect_engine_equals_reference(model, 3, c.max_horizon, c.what);
   }
+}
+
+TEST(Incremental, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
+  testing::TempDir dir;
+  nlohmann::json config = testing::small_config(false);  // 10 features, hidden 8
+  config["decoder_hidden"] = 6;
+  const auto narrow = load_json_model(config, dir);
+  EXPECT_EQ(narrow->impl().short_fc1.in, 10);
+  EXPECT_EQ(narrow->impl().short_fc1.out, 6);
+  config["decoder_hidden"] = 64;
+  const auto wide = load_json_model(config, dir);
+  EXPECT_EQ(wide->impl().short_fc1.in, 0);
 }
 
 TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {

@@ -11,6 +11,10 @@ void gemm(int m, int n, int k, const float* a, const float* b, float* c, bool ac
               accumulate ? 1.0f : 0.0f, c, n);
 }
 
+void gemm_f64(int m, int n, int k, const double* a, const double* b, double* c) {
+  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, n, k, 1.0, a, k, b, n, 0.0, c, n);
+}
+
 void use_single_threaded_blas() {
   static std::once_flag once;
   std::call_once(once, [] { openblas_set_num_threads(1); });

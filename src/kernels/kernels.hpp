@@ -39,6 +39,9 @@ void pack_conv_weight(const ConvShape& s, const float* torch_weight, float* pack
 // C[M x N] = A[M x K] * B[K x N] (+ C when accumulate), row-major, through cblas_sgemm.
 void gemm(int m, int n, int k, const float* a, const float* b, float* c, bool accumulate = false);
 
+// The same in double precision, for folding weight matrices together at load time.
+void gemm_f64(int m, int n, int k, const double* a, const double* b, double* c);
+
 // convmotion parallelizes over its own threads; OpenBLAS's threads would oversubscribe the
 // cores, so the first Forecaster sets OpenBLAS to one thread (process-wide, once).
 void use_single_threaded_blas();

@@ -20,6 +20,14 @@ PackedMatrix pack_b(const float* b, int k, int n) {
   return p;
 }
 
+std::vector<float> unpack_b(const PackedMatrix& p) {
+  std::vector<float> b(static_cast<size_t>(p.k) * p.n);
+  for (int kk = 0; kk < p.k; ++kk)
+    for (int j = 0; j < p.n; ++j)
+      b[static_cast<size_t>(kk) * p.n + j] = p.data[(static_cast<size_t>(j / kPanel) * p.k + kk) * kPanel + j % kPanel];
+  return b;
+}
+
 void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
                          const Epilogue& epilogue, int panel_begin, int panel_end) {
   for (int p = panel_begin; p < panel_end; ++p) {

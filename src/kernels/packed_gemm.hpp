@@ -32,6 +32,8 @@ struct Epilogue {
 
 // b is K x N row-major.
 PackedMatrix pack_b(const float* b, int k, int n);
+// The inverse: K x N row-major.
+std::vector<float> unpack_b(const PackedMatrix& p);
 
 // C rows [0, m) and panels [panel_begin, panel_end) of C = A * B (+ C when accumulate).
 // lda and ldc are row strides in floats.
