@@ -21,6 +21,20 @@ int main(int argc, char** argv) {
   add(motionpred::add_eval);
   add(motionpred::add_render);
 
+  // CLI11 would only say that a subcommand is required; name the word it did not know.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (const auto& [sub, run] : commands) {
+      found = found || sub->get_name() == argv[1];
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!found) {
+      std::cerr << "motionpred: unknown command '" << argv[1] << "' (commands: " << known
+                << "; see motionpred --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -42,6 +42,9 @@ std::string stem(const std::string& path) {
   return (dot == std::string::npos || dot == 0) ? name : name.substr(0, dot);
 }
 
+// Forecasts of one call, held in memory before any file is written.
+constexpr long long kMaxForecastBytes = 2LL << 30;
+
 // Rows 0, every, 2 * every, ... of a pose CSV.
 std::vector<float> subsample(const convmotion::PoseTable& t, int every) {
   std::vector<float> out;
@@ -58,13 +61,15 @@ Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, c
   const std::vector<float> frames = subsample(t, o.every);
   const int kept = static_cast<int>(frames.size() / cfg.raw_dim);
   const std::string after = o.every > 1 ? " after --every " + std::to_string(o.every) : std::string();
+  // Located at the last frame's line, where the missing frames would have had to follow.
+  const std::string at_end = t.line.empty() ? path : path + ":" + std::to_string(t.line.back());
   if (kept < cfg.seed_length)
-    throw convmotion::Error(path + ": " + std::to_string(t.rows) + " frames" +
+    throw convmotion::Error(at_end + ": the file ends after " + std::to_string(t.rows) + " frames" +
                             (o.every > 1 ? " give " + std::to_string(kept) + after : std::string()) +
                             ", the model needs a seed of " + std::to_string(cfg.seed_length));
   const int first = o.start >= 0 ? o.start : kept - cfg.seed_length;
   if (first + cfg.seed_length > kept)
-    throw convmotion::Error(path + ": --start " + std::to_string(first) + " needs frames up to " +
+    throw convmotion::Error(at_end + ": --start " + std::to_string(first) + " needs frames up to " +
                             std::to_string(first + cfg.seed_length) + ", the file has " + std::to_string(kept) + after);
   const auto at = [&](int frame) { return frames.begin() + static_cast<ptrdiff_t>(frame) * cfg.raw_dim; };
   Sequence s;
@@ -139,6 +144,14 @@ void run_predict(const PredictOptions& o) {
     sequences[0].truth = subsample(t, o.every);
   }
 
+  // The forecasts are held in memory until every one is known to be finite.
+  const double out_bytes = 4.0 * batch * o.horizon * cfg.raw_dim;
+  if (out_bytes > kMaxForecastBytes)
+    throw convmotion::Error("--horizon " + std::to_string(o.horizon) + " x " + std::to_string(batch) +
+                            " input(s) x raw_dim " + std::to_string(cfg.raw_dim) + " would hold " +
+                            std::to_string(static_cast<long long>(out_bytes / (1 << 20))) + " MiB of forecasts, over " +
+                            std::to_string(kMaxForecastBytes >> 20) +
+                            " MiB: lower --horizon or give fewer inputs per call");
   convmotion::Forecaster forecaster(model, batch);
   const std::vector<float> future = forecaster.forecast(seeds, batch, o.horizon);
   const size_t per_seq = static_cast<size_t>(o.horizon) * cfg.raw_dim;

@@ -1,6 +1,8 @@
 // Forecaster: splits a batch over worker threads, each running its own ForecastEngine
 // (incremental.cpp) on a contiguous slice of the sequences.
 #include <algorithm>
+#include <cmath>
+#include <string>
 #include <thread>
 
 #include "incremental.hpp"
@@ -35,6 +37,19 @@ void lane_range(int batch, int lanes, int k, int* begin, int* end) {
   *end = *begin + base + (k < extra ? 1 : 0);
 }
 
+// A NaN or Inf in a seed would run through every layer into the whole forecast; say where
+// it is instead. Checked before any work, for every value (used dims or not).
+void check_seeds_finite(const char* what, const float* seeds, int batch, const Config& c) {
+  const size_t n = static_cast<size_t>(batch) * c.seed_length * c.raw_dim;
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(seeds[i])) {
+      const size_t frame = i / c.raw_dim;
+      throw Error(std::string(what) + ": seed value " + std::to_string(seeds[i]) + " is not finite at sequence " +
+                  std::to_string(frame / c.seed_length) + ", frame " + std::to_string(frame % c.seed_length) +
+                  ", dim " + std::to_string(i % c.raw_dim) + " (0-based)");
+    }
+}
+
 }  // namespace
 
 void Forecaster::Scratch::run_lane(void* ctx, int k) {
@@ -58,12 +73,24 @@ Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int th
   if (threads < 0)
     throw Error("Forecaster: threads must be >= 0 (0: one per hardware thread), got " + std::to_string(threads));
   kernels::use_single_threaded_blas();
+  const int threads_used = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
+  const int lanes = lane_count(threads_used, max_batch);
+  const int per_lane = (max_batch + lanes - 1) / lanes;
+  // A lane's scratch grows at most linearly with its batch (the unfold buffers are capped):
+  // extrapolate from 1 and 2 sequences and bound the total before allocating, rather than
+  // failing deep inside with bad_alloc.
+  const double one = static_cast<double>(ForecastEngine(model_->impl(), 1).bytes());
+  const double each = static_cast<double>(ForecastEngine(model_->impl(), 2).bytes()) - one;
+  const double need = lanes * (one + (per_lane - 1) * each);
+  if (need > static_cast<double>(kMaxForecasterScratchBytes))
+    throw Error("Forecaster: max_batch " + std::to_string(max_batch) + " would need " +
+                std::to_string(static_cast<long long>(need / (1 << 20))) + " MiB of scratch, over the limit of " +
+                std::to_string(kMaxForecasterScratchBytes >> 30) +
+                " GiB: use a smaller max_batch (larger batches run in chunks)");
   scratch_ = std::make_unique<Scratch>();
   Scratch& s = *scratch_;
   s.max_batch = max_batch;
-  s.threads = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
-  const int lanes = lane_count(s.threads, max_batch);
-  const int per_lane = (max_batch + lanes - 1) / lanes;
+  s.threads = threads_used;
   if (lanes == 1 && s.threads > 1) {
     // One sequence at a time: the threads share each GEMM's output columns instead.
     s.team = std::make_unique<WorkerPool>(s.threads);
@@ -99,6 +126,7 @@ void Forecaster::forecast(const float* seeds, int batch, int horizon, float* out
   if (!seeds || !out) throw Error("forecast: seeds and out must not be null");
   Scratch& s = *scratch_;
   const Config& c = model_->config();
+  check_seeds_finite("forecast", seeds, batch, c);
   for (int first = 0; first < batch; first += s.max_batch) {
     s.seeds = seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;
     s.out = out + static_cast<size_t>(first) * horizon * c.raw_dim;
@@ -126,6 +154,7 @@ void Forecaster::classify(const float* seeds, int batch, float* probabilities) {
   if (c.classes.empty()) throw Error(model_->impl().path + ": the model has no classes (config.classes is empty)");
   if (batch < 1) throw Error("classify: batch must be >= 1, got " + std::to_string(batch));
   if (!seeds || !probabilities) throw Error("classify: seeds and probabilities must not be null");
+  check_seeds_finite("classify", seeds, batch, c);
   Scratch& s = *scratch_;
   for (int first = 0; first < batch; first += s.max_batch) {
     s.seeds = seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;

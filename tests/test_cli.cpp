@@ -271,7 +271,9 @@ TEST_F(CliBadInput, EmptyCsv) { expect_seed_rejected("", {dir_.path("seed.csv") 
 TEST_F(CliBadInput, TooFewFrames) {
   const int S = f_.model->config().seed_length;
   const std::string few = format_pose_csv(f_.seed(0), S - 1, raw());
-  expect_seed_rejected(few, {dir_.path("seed.csv") + ": " + std::to_string(S - 1) + " frames",
+  // Located at the last line, after which the missing frames would have had to come.
+  expect_seed_rejected(few, {dir_.path("seed.csv") + ":" + std::to_string(S - 1) + ": the file ends after " +
+                                 std::to_string(S - 1) + " frames",
                              "needs a seed of " + std::to_string(S)});
 }
 
@@ -388,8 +390,24 @@ TEST_F(CliBadInput, UnknownOptionAndBadValues) {
   expect_one_line_error(motionpred("predict --model x --input y --output z --horizon 0"), {"horizon"}, 2);
   expect_one_line_error(motionpred("predict --model x --input y --output z --every abc"), {"every"}, 2);
   expect_one_line_error(motionpred("predict --input y --output z"), {"--model"}, 2);
-  // CLI11 reports an unknown subcommand as a missing one (it does not echo the word).
-  expect_one_line_error(motionpred("no-such-command"), {"subcommand"}, 2);
+  expect_one_line_error(motionpred("no-such-command"), {"unknown command 'no-such-command'", "predict, info"}, 2);
+  expect_one_line_error(motionpred(""), {"subcommand is required"}, 2);
+}
+
+TEST_F(CliBadInput, ForecastTooLargeToHoldIsRefusedBeforeAnyWork) {
+  // 2^20 frames x 48 raw dims x 4 bytes = 192 MiB per input; a batch of 11 inputs would hold
+  // over 2 GiB.
+  std::string inputs;
+  for (int i = 0; i < 11; ++i) {
+    const std::string seed = dir_.path("seed" + std::to_string(i) + ".csv");
+    testing::write_text(seed, seed_text());
+    inputs += " --input " + quote(seed);
+  }
+  std::filesystem::create_directory(dir_.path("outdir"));
+  const CommandResult r = motionpred("predict -q -H 1048576 --model " + quote(f_.path) + inputs + " --output " +
+                                     quote(dir_.path("outdir")));
+  expect_one_line_error(r, {"--horizon 1048576 x 11 input(s)", "MiB of forecasts", "lower --horizon"});
+  EXPECT_TRUE(std::filesystem::is_empty(dir_.path("outdir")));
 }
 
 // A model that diverges within the horizon: fc2 weights of up to 1e29 give a finite first

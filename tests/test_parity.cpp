@@ -142,5 +142,47 @@ TEST(Forecaster, RejectsBadArguments) {
   EXPECT_THROW(Forecaster(nullptr), Error);
 }
 
+// The message of the Error `f` throws, or "" when it throws nothing.
+template <typename F>
+std::string error_of(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Forecaster, RejectsANonFiniteSeedValueNamingWhereItIs) {
+  const Fixture f = load_fixture("valid_d45");
+  const Config& c = f.model->config();
+  Forecaster forecaster(f.model, 2);
+  std::vector<float> seeds(f.seeds.begin(), f.seeds.begin() + 2 * c.seed_length * c.raw_dim);
+  std::vector<float> out(static_cast<size_t>(2) * 3 * c.raw_dim, -7.f);
+  seeds[(static_cast<size_t>(1) * c.seed_length + 4) * c.raw_dim + 6] = std::nanf("");
+  const std::string msg = error_of([&] { forecaster.forecast(seeds.data(), 2, 3, out.data()); });
+  EXPECT_NE(msg.find("not finite at sequence 1, frame 4, dim 6"), std::string::npos) << msg;
+  EXPECT_EQ(out, std::vector<float>(out.size(), -7.f));  // nothing written
+  seeds[(static_cast<size_t>(1) * c.seed_length + 4) * c.raw_dim + 6] = 0.f;
+  seeds[3] = -INFINITY;
+  std::vector<float> p(2 * c.classes.size());
+  const std::string cls = error_of([&] { forecaster.classify(seeds.data(), 2, p.data()); });
+  EXPECT_NE(cls.find("classify: seed value -inf is not finite at sequence 0, frame 0, dim 3"), std::string::npos)
+      << cls;
+}
+
+TEST(Forecaster, BoundsItsScratchBeforeAllocating) {
+  const Fixture f = load_fixture("valid_d45");
+  const std::string msg = error_of([&] { Forecaster(f.model, 1 << 30); });
+  EXPECT_NE(msg.find("max_batch 1073741824 would need"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("over the limit of 16 GiB"), std::string::npos) << msg;
+  // The bound extrapolates linearly from one and two sequences; the unfold buffers have a
+  // cap, so what is really allocated stays at or below it.
+  const size_t one = Forecaster(f.model, 1, 1).scratch_bytes(), two = Forecaster(f.model, 2, 1).scratch_bytes();
+  const size_t many = Forecaster(f.model, 64, 1).scratch_bytes();
+  EXPECT_LE(many, one + 63 * (two - one));
+  EXPECT_GT(many, two);
+}
+
 }  // namespace
 }  // namespace convmotion

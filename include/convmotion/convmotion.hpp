@@ -15,6 +15,7 @@
 // prints and never exits.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
@@ -90,12 +91,15 @@ class CONVMOTION_API Model {
 // at once: give each thread its own Forecaster over the shared Model.
 class CONVMOTION_API Forecaster {
  public:
+  // The constructor throws Error when max_batch sequences would need more scratch than this.
+  static constexpr size_t kMaxForecasterScratchBytes = size_t{16} << 30;
   explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1, int threads = 0);
   ~Forecaster();
   Forecaster(Forecaster&&) noexcept;
   Forecaster& operator=(Forecaster&&) noexcept;
 
-  // seeds: batch x seed_length x raw_dim raw poses, row-major.
+  // seeds: batch x seed_length x raw_dim raw poses, row-major, all finite (Error otherwise,
+  // naming the sequence, frame and dim).
   // out:   batch x horizon x raw_dim raw poses, row-major. horizon >= 1.
   // Sequence i of a batch gets exactly the result of forecasting it alone.
   void forecast(const float* seeds, int batch, int horizon, float* out);
