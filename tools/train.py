@@ -9,10 +9,11 @@ Recipe (the original code's, for CMU):
     file (uniform over files), random start; seed = first 50, target = last 25;
   * window mixing eta = 0.95 (fed eta * prediction + (1 - eta) * ground truth);
   * dropout in train mode (CEM 0.2 / 0.2 / 0.5, decoder 0.5);
-  * L2 penalty 0.001 * sum(w^2) / 2 over EVERY trainable tensor of the network being
-    optimised, biases included (tf.nn.l2_loss over tf.trainable_variables(), as the
-    original adds it); the generator's penalty covers the generator, the
-    discriminator's penalty covers the discriminator;
+  * L2 penalty 0.001 * sum(w^2) / 2 over the weights (not the biases) of the network being
+    optimised: the original attaches tcl.l2_regularizer to every layer's weights only
+    (--l2-on weights, the default); --l2-on all also penalises the FC biases (the first
+    10,000 steps of the shipped model used it); the generator's penalty covers the
+    generator, the discriminator's penalty covers the discriminator;
   * loss = MSE over the 25 predicted frames (mean over frames and dims)
            + 0.01 x adversarial generator loss (--adversarial, SPEC's discriminator)
            + cls_weight x cross-entropy of the long-term encoder's class logits
@@ -25,6 +26,10 @@ the SPEC-4 protocol (8 windows per file, RandomState(1234567890) per file) on ev
 test/walking_extra/*.txt file (material the original code does not load), and reports
 the mean Euler error over 80..1000 ms (frames 1,3,7,9,13,24) averaged over the files.
 best.pt keeps the best such checkpoint.
+
+Fine-tuning: --init-from CKPT starts a new run (step 0 of --iters) from another run's
+model and Adam state; --anneal decays the learning rate linearly to 0 at --iters instead
+of the staircase.
 
 Outputs in --out (default tools/runs/cmu): latest.pt (every --ckpt-minutes, atomic),
 best.pt, train.log, status.json. Resume: the same command with --resume.
@@ -102,11 +107,15 @@ def swap_dropout(module: nn.Module, gen: np.random.Generator) -> int:
     return n
 
 
-def l2_penalty(module: nn.Module, coef: float):
-    return coef * sum((p * p).sum() for p in module.parameters() if p.requires_grad) / 2
+def l2_penalty(module: nn.Module, coef: float, on: str = "weights"):
+    params = [p for n, p in module.named_parameters() if p.requires_grad
+              and (on == "all" or not n.endswith("bias"))]
+    return coef * sum((p * p).sum() for p in params) / 2
 
 
 def lr_at(step: int, args) -> float:
+    if args.anneal:
+        return args.lr * max(0.0, 1.0 - step / args.iters)
     return args.lr * (args.decay ** (step // args.decay_every))
 
 
@@ -144,6 +153,11 @@ def parse(argv=None):
     ap.add_argument("--decay-every", type=int, default=10000)
     ap.add_argument("--eta", type=float, default=0.95)
     ap.add_argument("--l2", type=float, default=0.001)
+    ap.add_argument("--l2-on", choices=("weights", "all"), default="weights",
+                    help="weights: the original's weights_regularizer; all: biases too")
+    ap.add_argument("--anneal", action="store_true", help="lr decays linearly to 0 at --iters")
+    ap.add_argument("--init-from", default=None,
+                    help="start from this checkpoint's model and optimizer (a fine-tune)")
     ap.add_argument("--adversarial", action=argparse.BooleanOptionalAction, default=True)
     ap.add_argument("--adv-weight", type=float, default=0.01)
     ap.add_argument("--cls-weight", type=float, default=0.1)
@@ -168,8 +182,11 @@ def main(argv=None):
     if args.resume:
         ck = torch.load(latest, map_location="cpu", weights_only=False)
         saved = ck["args"]
-        for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "adversarial",
-                  "adv_weight", "cls_weight", "seed", "data"):
+        saved.setdefault("l2_on", "all")  # runs before the flag existed penalised biases
+        saved.setdefault("anneal", False)
+        saved.setdefault("init_from", None)
+        for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
+                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data"):
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -210,6 +227,16 @@ def main(argv=None):
         random.setstate(ck["rng"]["python"])
         drop_gen.bit_generator.state = ck["rng"]["dropout"]
         log(f"resumed from {latest} at step {step} (best val {best_val:.4f})")
+    elif args.init_from:
+        src = torch.load(args.init_from, map_location="cpu", weights_only=False)
+        model.load_state_dict(src["model"])
+        opt.load_state_dict(src["optimizer"])
+        if disc is not None and src.get("disc") is not None:
+            disc.load_state_dict(src["disc"])
+            dopt.load_state_dict(src["disc_optimizer"])
+        log(f"start: {vars(args)}")
+        log(f"fine-tune from {args.init_from} (its step {src['step']}, "
+            f"its best val {src['best_val']:.4f})")
     else:
         log(f"start: {vars(args)}")
         log(f"data: {ds.raw_train_frames} raw training frames, D={st.D}, "
@@ -265,7 +292,7 @@ def main(argv=None):
             lr_real, lr_fake = disc(x, y), disc(fake, y)
             d_loss = (F.binary_cross_entropy_with_logits(lr_real, torch.ones_like(lr_real))
                       + F.binary_cross_entropy_with_logits(lr_fake, torch.zeros_like(lr_fake)))
-            d_total = d_loss + l2_penalty(disc, args.l2)
+            d_total = d_loss + l2_penalty(disc, args.l2, args.l2_on)
             dopt.zero_grad(set_to_none=True)
             d_total.backward()
             dopt.step()
@@ -275,7 +302,7 @@ def main(argv=None):
         x, y = torch.from_numpy(xb), torch.from_numpy(yb)
         pred, logits = model(x[:, :SEED_LEN], HORIZON, targets=x[:, SEED_LEN:], eta=args.eta)
         mse = F.mse_loss(pred, x[:, SEED_LEN:])
-        l2 = l2_penalty(model, args.l2)
+        l2 = l2_penalty(model, args.l2, args.l2_on)
         loss = mse + l2
         if args.cls_weight > 0:
             ce = F.cross_entropy(logits, y)
