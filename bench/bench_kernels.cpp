@@ -17,6 +17,7 @@
 #include <cblas.h>
 
 #include <cmath>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -198,7 +199,10 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
                     {"decoder.fc1_long", &m.decoder_fc1_long},
                     {"decoder.fc1_short", &m.decoder_fc1_short},
                     {"decoder.fc2", &m.decoder_fc2}};
-  for (const Fc& fc : fcs)
+  std::vector<Fc> dense(std::begin(fcs), std::end(fcs));
+  // The engine runs short.fc and fc1's z_short half as one folded GEMM where that saves work.
+  if (m.short_fc1.in > 0) dense.push_back({"short.fc1_folded", &m.short_fc1});
+  for (const Fc& fc : dense)
     for (int b : batches)
       for (int t : thread_counts) {
         const std::string name = std::string("gemm/") + fc.name + "/b" + std::to_string(b) + "/t" + std::to_string(t);

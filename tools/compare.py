@@ -389,9 +389,17 @@ def breakdown(micro, cfg, batch, threads, horizon):
                   for k in ("im2col", "gemm", "leaky_relu"))
         n_rows = distinct_rows(short_shapes[l][0], cum, horizon)
         rows.append((f"{name} (im2col + GEMM + leaky ReLU)", "per step", horizon, full, n_rows, row))
-    for fc in ("short.fc", "decoder.fc1_short", "decoder.fc2"):
+    # The engine folds short.fc and fc1's z_short half into one GEMM (Model::Impl::short_fc1)
+    # when that saves work: the incremental column runs the folded one instead of the two.
+    folded = f"gemm/short.fc1_folded/b{batch}/t{threads}" in micro
+    for fc in ("short.fc", "decoder.fc1_short"):
         ms = t(f"gemm/{fc}/b{batch}/t{threads}")
-        rows.append((fc, "per step", horizon, ms, horizon, ms))
+        rows.append((fc, "per step", horizon, ms, 0 if folded else horizon, 0.0 if folded else ms))
+    if folded:
+        ms = t(f"gemm/short.fc1_folded/b{batch}/t{threads}")
+        rows.append(("short.fc x fc1 z_short half, folded at load", "per step", 0, 0.0, horizon, ms))
+    ms = t(f"gemm/decoder.fc2/b{batch}/t{threads}")
+    rows.append(("decoder.fc2", "per step", horizon, ms, horizon, ms))
     return rows
 
 
@@ -658,7 +666,7 @@ def write_roofline(add, r):
     add(head)
     add("|---|---|---|" + "---|---|" * len(threads))
     names = [f"{e}.conv{l}/{sc}" for e in ("long", "short") for l in (1, 2, 3) for sc in ("full", "row")]
-    names += ["long.fc", "short.fc", "decoder.fc1_long", "decoder.fc1_short", "decoder.fc2"]
+    names += ["long.fc", "short.fc", "decoder.fc1_long", "decoder.fc1_short", "short.fc1_folded", "decoder.fc2"]
     for n in names:
         for b in (1, 64):
             cells = []
