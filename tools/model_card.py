@@ -94,6 +94,8 @@ def main():
     ap.add_argument("--status", required=True, help="tools/runs/cmu/status.json")
     ap.add_argument("--log", required=True, help="tools/runs/cmu/train.log")
     ap.add_argument("--checkpoint-step", type=int, help="training step of the exported checkpoint")
+    ap.add_argument("--shipped-from", default="best.pt",
+                    help="which checkpoint of the run was exported: best.pt (raw weights) or best_ema.pt")
     ap.add_argument("--out", default="weights/README.md")
     args = ap.parse_args()
 
@@ -114,8 +116,30 @@ def main():
     except (OSError, IndexError):
         pass
     vals = status.get("val_history", [])
-    val_lines = "\n".join(f"| {v['step']} | {v['val']:.4f} |" for v in vals)
+    # EMA validations are only in the log: "val step N: EMA(d) walking_extra mean X [...]".
+    ema_vals, ema_decay = {}, None
+    for l in log:
+        m = re.search(r"val step (\d+): EMA\(([0-9.]+)\) walking_extra mean ([0-9.]+)", l)
+        if m:
+            ema_vals[int(m.group(1))], ema_decay = float(m.group(3)), m.group(2)
+    if ema_vals:
+        val_head = f"| step | validation | EMA ({ema_decay}) of the weights |\n|---|---|---|"
+        val_lines = "\n".join(f"| {v['step']} | {v['val']:.4f} | "
+                              f"{ema_vals[v['step']]:.4f} |" if v["step"] in ema_vals else
+                              f"| {v['step']} | {v['val']:.4f} | - |" for v in vals)
+    else:
+        val_head = "| step | validation |\n|---|---|"
+        val_lines = "\n".join(f"| {v['step']} | {v['val']:.4f} |" for v in vals)
     step = args.checkpoint_step or "?"
+    done = status.get("step") == status.get("iters")
+    reached = (f"the run completed all {status.get('iters')} steps" if done else
+               f"the run had reached step {status.get('step')} of {status.get('iters')} when it was stopped")
+    if args.shipped_from == "best_ema.pt":
+        shipped = (f"`best_ema.pt`: the exponential moving average (decay {ema_decay}) of the weights at step "
+                   f"{step}, the best validation of all raw and averaged checkpoints")
+    else:
+        shipped = f"`best.pt` of step {step} (best validation)"
+    hours = status.get("elapsed_s", 0) / 3600
 
     card = f"""# weights/cmu.safetensors: ConvSeq2Seq for CMU motion capture
 
@@ -140,18 +164,17 @@ every figure below is what `motionpred eval` printed.
   all). Normalization statistics from all raw training frames; dims with std < 1e-4 unused.
 - Recipe (SPEC section 5): Adam 5e-5 (x0.99 every 10,000 steps), batch 16, 75-frame
   windows from a random training file, eta = 0.95 window mixing, dropout, L2
-  0.001 * sum(w^2) / 2 on every weight, MSE over the 25 predicted frames, plus the class
-  cross-entropy. Adversarial regularizer: {"on" if status.get("adversarial") else "off (`--no-adversarial`): with the discriminator a step costs 2.5x on these 2 cores, and the run had to fit the session"}.
+  0.001 * sum(w^2) / 2 on every weight and on the FC biases (`--l2-on all`: the run predates
+  the flag; the original penalises weights only, which is now the default), MSE over the 25
+  predicted frames, plus the class cross-entropy. Adversarial regularizer: {"on" if status.get("adversarial") else "off (`--no-adversarial`): with the discriminator a step costs 2.5x on these 2 cores, and the run had to fit the session"}.
 - Command: `tools/.venv/bin/python tools/train.py --no-adversarial --cls-weight {status.get("cls_weight")} --seed 0 --out tools/runs/cmu`
-  (resumed with `--resume` after pauses; resuming is exact).
-- Iterations: the shipped checkpoint is `best.pt` of step {step} (best validation);
-  the run had reached step {status.get("step")} of {status.get("iters")} when it was stopped.
-- Wall time: log from {first_ts} to {last_ts}, on {cpu} (2 vCPUs, shared with builds).
+  (resumed with `--resume` after pauses; resuming is exact{"; the last resume added `--ema " + ema_decay + "`, which only watches the weights" if ema_vals else ""}).
+- Iterations: the shipped checkpoint is {shipped}; {reached}.
+- Wall time: {hours:.1f} h of training (log from {first_ts} to {last_ts}, pauses included), on {cpu} (2 vCPUs, shared with builds).
 - Validation (never the test files): the SPEC-4 protocol on the 18 `test/walking_extra`
   files, mean Euler error over 80..1000 ms:
 
-| step | validation |
-|---|---|
+{val_head}
 {val_lines}
 
 ## Evaluation (SPEC section 4, `motionpred eval`)
