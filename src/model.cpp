@@ -289,6 +289,10 @@ void fold_short_fc_into_fc1(Model::Impl* m) {
   const DenseLayer& half = m->decoder_fc1_short;
   const int64_t features = fc.in, hidden = fc.out, dec = half.out;
   if (features * dec >= features * hidden + hidden * dec) return;
+  // Load time stays bounded for any file: the fold costs features x hidden x decoder_hidden
+  // multiply-adds (0.27 G for the CMU shapes, 0.70 G for H3.6M's).
+  constexpr int64_t kMaxFoldMultiplyAdds = int64_t{4} << 30;
+  if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
   const std::vector<float> a32 = kernels::unpack_b(fc.weight), b32 = kernels::unpack_b(half.weight);
   const std::vector<double> a(a32.begin(), a32.end()), b(b32.begin(), b32.end());
   std::vector<double> product(static_cast<size_t>(features * dec));
