@@ -171,6 +171,8 @@ every figure below is what `motionpred eval` printed.
   (resumed with `--resume` after pauses; resuming is exact{"; the last resume added `--ema " + ema_decay + "`, which only watches the weights" if ema_vals else ""}).
 - Iterations: the shipped checkpoint is {shipped}; {reached}.
 - Wall time: {hours:.1f} h of training (log from {first_ts} to {last_ts}, pauses included), on {cpu} (2 vCPUs, shared with builds).
+- Where this differs from the original code, the fine-tunes that were tried, and the class
+  weight's effect on the forecast error (none measurable): [docs/TRAINING.md](../docs/TRAINING.md).
 - Validation (never the test files): the SPEC-4 protocol on the 18 `test/walking_extra`
   files, mean Euler error over 80..1000 ms:
 
