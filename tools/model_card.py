@@ -11,6 +11,7 @@ prints); nothing is typed in by hand. Standard library only.
 from __future__ import annotations
 
 import argparse
+import ast
 import hashlib
 import json
 import os
@@ -94,6 +95,8 @@ def main():
     ap.add_argument("--status", required=True, help="tools/runs/cmu/status.json")
     ap.add_argument("--log", required=True, help="tools/runs/cmu/train.log")
     ap.add_argument("--checkpoint-step", type=int, help="training step of the exported checkpoint")
+    ap.add_argument("--continued-status", help="status.json of a continuation run (train.py --init-from)")
+    ap.add_argument("--continued-log", help="train.log of that continuation run")
     ap.add_argument("--shipped-from", default="best.pt",
                     help="which checkpoint of the run was exported: best.pt (raw weights) or best_ema.pt")
     ap.add_argument("--out", default="weights/README.md")
@@ -134,12 +137,31 @@ def main():
     done = status.get("step") == status.get("iters")
     reached = (f"the run completed all {status.get('iters')} steps" if done else
                f"the run had reached step {status.get('step')} of {status.get('iters')} when it was stopped")
+    end = "."  # of the Iterations item, unless a continuation's table closes it
     if args.shipped_from == "best_ema.pt":
         shipped = (f"`best_ema.pt`: the exponential moving average (decay {ema_decay}) of the weights at step "
                    f"{step}, the best validation of all raw and averaged checkpoints")
     else:
         shipped = f"`best.pt` of step {step} (best validation)"
     hours = status.get("elapsed_s", 0) / 3600
+    if args.continued_status:
+        cst = json.load(open(args.continued_status))
+        clog = open(args.continued_log).read().splitlines()
+        start = next(l for l in clog if "start: {" in l)
+        ca = ast.literal_eval(start.split("start: ", 1)[1])
+        cmd = (f"tools/.venv/bin/python tools/train.py --no-adversarial --init-from {ca['init_from']} "
+               f"--iters {ca['iters']} --lr {ca['lr']} {'--anneal ' if ca['anneal'] else ''}--l2 {ca['l2']} "
+               f"--l2-on {ca['l2_on']} --cls-weight {ca['cls_weight']} --seed {ca['seed']} "
+               f"--val-every {ca['val_every']} --out {ca['out']}")
+        hours += cst.get("elapsed_s", 0) / 3600
+        cvals = "\n".join(f"| +{v['step']} | {v['val']:.4f} |" for v in cst.get("val_history", []))
+        reached += (f"; then a continuation from that run's best checkpoint: `{cmd}` "
+                    f"({ca['iters']} more steps, the learning rate "
+                    f"{'annealed linearly from ' + str(ca['lr']) + ' to 0' if ca['anneal'] else str(ca['lr'])}), "
+                    f"whose validation was:\n\n| continuation step | validation |\n|---|---|\n{cvals}\n")
+        end = ""
+        shipped = (f"`best.pt` of the continuation (step {step} of it, best validation of both runs)"
+                   if args.shipped_from == "continued" else shipped)
 
     card = f"""# weights/cmu.safetensors: ConvSeq2Seq for CMU motion capture
 
@@ -169,7 +191,7 @@ every figure below is what `motionpred eval` printed.
   predicted frames, plus the class cross-entropy. Adversarial regularizer: {"on" if status.get("adversarial") else "off (`--no-adversarial`): with the discriminator a step costs 2.5x on these 2 cores, and the run had to fit the session"}.
 - Command: `tools/.venv/bin/python tools/train.py --no-adversarial --cls-weight {status.get("cls_weight")} --seed 0 --out tools/runs/cmu`
   (resumed with `--resume` after pauses; resuming is exact{"; the last resume added `--ema " + ema_decay + "`, which only watches the weights" if ema_vals else ""}).
-- Iterations: the shipped checkpoint is {shipped}; {reached}.
+- Iterations: the shipped checkpoint is {shipped}; {reached}{end}
 - Wall time: {hours:.1f} h of training (log from {first_ts} to {last_ts}, pauses included), on {cpu} (2 vCPUs, shared with builds).
 - Where this differs from the original code, the fine-tunes that were tried, and the class
   weight's effect on the forecast error (none measurable): [docs/TRAINING.md](../docs/TRAINING.md).
