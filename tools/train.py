@@ -156,6 +156,9 @@ def parse(argv=None):
     ap.add_argument("--l2-on", choices=("weights", "all"), default="weights",
                     help="weights: the original's weights_regularizer; all: biases too")
     ap.add_argument("--anneal", action="store_true", help="lr decays linearly to 0 at --iters")
+    ap.add_argument("--ema", type=float, default=0.0,
+                    help="also keep an exponential moving average of the weights with this decay "
+                         "(e.g. 0.999), validated beside the raw weights; best_ema.pt keeps its best")
     ap.add_argument("--init-from", default=None,
                     help="start from this checkpoint's model and optimizer (a fine-tune)")
     ap.add_argument("--adversarial", action=argparse.BooleanOptionalAction, default=True)
@@ -213,6 +216,7 @@ def main(argv=None):
     norm = {"mean": st.mean.tolist(), "std": st.std.tolist(), "dims_to_use": st.dims_to_use.tolist()}
 
     step, best_val, elapsed0, history = 0, math.inf, 0.0, []
+    ema, best_ema, ema_history = None, math.inf, []
     if ck is not None:
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["optimizer"])
@@ -226,6 +230,8 @@ def main(argv=None):
         np.random.set_state(ck["rng"]["numpy"])
         random.setstate(ck["rng"]["python"])
         drop_gen.bit_generator.state = ck["rng"]["dropout"]
+        if ck.get("ema") is not None:
+            ema, best_ema, ema_history = ck["ema"], ck["best_ema"], ck.get("ema_history", [])
         log(f"resumed from {latest} at step {step} (best val {best_val:.4f})")
     elif args.init_from:
         src = torch.load(args.init_from, map_location="cpu", weights_only=False)
@@ -256,7 +262,14 @@ def main(argv=None):
                     "numpy": np.random.get_state(), "python": random.getstate(),
                     "dropout": drop_gen.bit_generator.state},
             "best_val": best_val, "elapsed": elapsed, "args": vars(args), "val_history": history,
+            "ema": ema, "best_ema": best_ema, "ema_history": ema_history,
         }, path)
+
+    if args.ema > 0 and ema is None:  # starts from the current weights
+        ema = {k: v.detach().clone() for k, v in model.state_dict().items()}
+    ema_model = None
+    if args.ema > 0:
+        ema_model = ConvSeq2Seq(cfg)
 
     def status(elapsed, rate):
         atomic_json({"step": step, "iters": args.iters, "elapsed_s": round(elapsed, 1),
@@ -321,6 +334,11 @@ def main(argv=None):
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
+        if ema is not None:
+            with torch.no_grad():
+                for k, v in model.state_dict().items():
+                    if v.dtype.is_floating_point:
+                        ema[k].mul_(args.ema).add_(v, alpha=1.0 - args.ema)
         acc["mse"] = acc.get("mse", 0.0) + mse.item()
         acc["l2"] = acc.get("l2", 0.0) + l2.item()
         step += 1
@@ -359,6 +377,19 @@ def main(argv=None):
             elapsed = elapsed0 + time.time() - t_start
             if improved:
                 checkpoint(os.path.join(args.out, "best.pt"), elapsed)
+            if ema is not None:
+                ema_model.load_state_dict(ema)
+                ve, pe = E.validate(ema_model, st, val_seqs)
+                ema_history.append({"step": step, "val": ve, "per_ms": pe})
+                ema_improved = ve < best_ema
+                if ema_improved:
+                    best_ema = ve
+                    # The averaged weights in a checkpoint that export.py reads like best.pt.
+                    atomic_save({"model": ema, "config": cfg.to_json(), "norm": norm, "step": step,
+                                 "best_val": ve, "ema_decay": args.ema, "args": vars(args)},
+                                os.path.join(args.out, "best_ema.pt"))
+                log(f"val step {step}: EMA({args.ema}) walking_extra mean {ve:.4f} "
+                    f"[{' '.join(f'{x:.3f}' for x in pe)}]{' (best)' if ema_improved else ''}")
             checkpoint(latest, elapsed)
             status(elapsed, rate)
             t_ckpt = time.time()
