@@ -395,7 +395,7 @@ TEST_F(CliBadInput, UnknownOptionAndBadValues) {
 }
 
 TEST_F(CliBadInput, ForecastTooLargeToHoldIsRefusedBeforeAnyWork) {
-  // 2^20 frames x 48 raw dims x 4 bytes = 192 MiB per input; a batch of 11 inputs would hold
+  // 2^20 frames x 51 raw dims x 4 bytes = 204 MiB per input; a batch of 11 inputs would hold
   // over 2 GiB.
   std::string inputs;
   for (int i = 0; i < 11; ++i) {
