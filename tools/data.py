@@ -106,7 +106,12 @@ class Dataset:
         return WindowSampler(self, seed)
 
 
-def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS) -> Dataset:
+def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1) -> Dataset:
+    """phases=2 also keeps each training file's odd rows (raw[1::2]) as a second sequence:
+    the same motion at the same frame rate, sampled half a frame later (augmentation; the
+    original uses the even rows only). Statistics are over all raw frames either way."""
+    if phases not in (1, 2):
+        raise ValueError(f"phases must be 1 or 2, got {phases}")
     raws, files = {}, {}
     for a in actions:
         fs = list_files(root, "train", a)
@@ -117,7 +122,7 @@ def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS) -> Dataset:
         raise FileNotFoundError(f"no training data under {root}/train")
     allraw = np.concatenate([r for a in raws for r in raws[a]], axis=0)
     stats = compute_stats(allraw)
-    train = {a: [stats.normalize(subsample(r)) for r in raws[a]] for a in raws}
+    train = {a: [stats.normalize(r[p::2]) for r in raws[a] for p in range(phases)] for a in raws}
     return Dataset(root=root, stats=stats, train=train, train_files=files,
                    raw_train_frames=int(allraw.shape[0]))
 

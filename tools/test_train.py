@@ -36,3 +36,20 @@ def test_parse_accepts_the_fine_tune_and_ema_flags():
     assert (a.init_from, a.anneal, a.l2_on, a.ema) == ("x.pt", True, "all", 0.999)
     d = train.parse([])
     assert (d.init_from, d.anneal, d.l2_on, d.ema) == (None, False, "weights", 0.0)
+
+
+def test_two_phases_add_each_files_odd_rows_as_a_second_sequence(tmp_path):
+    import numpy as np
+    import data as D
+
+    d = tmp_path / "train" / "walking"
+    d.mkdir(parents=True)
+    raw = np.random.RandomState(0).randn(11, D.RAW_DIM)
+    np.savetxt(d / "walking_1.txt", raw, delimiter=",")
+    one = D.load_train(str(tmp_path), phases=1)
+    two = D.load_train(str(tmp_path), phases=2)
+    assert len(one.train["walking"]) == 1 and len(two.train["walking"]) == 2
+    np.testing.assert_array_equal(two.stats.mean, one.stats.mean)  # stats: all raw rows either way
+    np.testing.assert_allclose(two.train["walking"][0], one.stats.normalize(raw[0::2]))
+    np.testing.assert_allclose(two.train["walking"][1], one.stats.normalize(raw[1::2]))
+    assert train.parse(["--phases", "2"]).phases == 2 and train.parse([]).phases == 1

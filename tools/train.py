@@ -164,6 +164,8 @@ def parse(argv=None):
     ap.add_argument("--adversarial", action=argparse.BooleanOptionalAction, default=True)
     ap.add_argument("--adv-weight", type=float, default=0.01)
     ap.add_argument("--cls-weight", type=float, default=0.1)
+    ap.add_argument("--phases", type=int, choices=(1, 2), default=1,
+                    help="2: also train on every file's odd rows (augmentation, not in the original)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--log-every", type=int, default=50)
@@ -188,8 +190,9 @@ def main(argv=None):
         saved.setdefault("l2_on", "all")  # runs before the flag existed penalised biases
         saved.setdefault("anneal", False)
         saved.setdefault("init_from", None)
+        saved.setdefault("phases", 1)
         for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
-                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data"):
+                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases"):
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -199,7 +202,7 @@ def main(argv=None):
     np.random.seed(args.seed)
     torch.manual_seed(args.seed)
 
-    ds = D.load_train(args.data)
+    ds = D.load_train(args.data, phases=args.phases)
     st = ds.stats
     cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, classes=list(D.ACTIONS), padding="valid",
                  dataset="cmu")
