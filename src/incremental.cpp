@@ -7,9 +7,10 @@
 namespace convmotion {
 namespace {
 
-// Floats of im2col patches one GEMM call may take (1 MiB): big enough for efficient GEMMs,
-// small enough to stay in L2. A single output row over the whole batch may exceed it.
-constexpr size_t kColBudgetFloats = size_t{1} << 18;
+// GEMM rows (output positions) one call may take: enough to keep both cores busy and the
+// weights reused, while the row tables stay small (4096 x kernel_t pointers).
+constexpr int kGemmRowsPerCall = 4096;
+constexpr int kMaxKernelT = 64;  // the loader bounds kernel extents to this
 
 int64_t ring_index(int64_t key, int capacity) {
   const int64_t r = key % capacity;
@@ -76,37 +77,49 @@ EncoderPlan make_encoder_plan(const ConvEncoder& enc) {
   return p;
 }
 
+RowPadding row_padding(const kernels::ConvShape& s) {
+  const int last = (s.out_w - 1) * s.stride_w - s.pad_w + s.kernel_w;  // one past the last column read
+  return {s.pad_w, std::max(0, last - s.in_w)};
+}
+
 // ---------------------------------------------------------------------------------------
 
-FrameStore::FrameStore(int dim, int max_batch, int observed_capacity, int predicted_capacity)
+// The padding columns are zeroed here and never written: frames are stored dim floats at a time.
+FrameStore::FrameStore(int dim, RowPadding pad, int max_batch, int observed_capacity, int predicted_capacity)
     : dim_(dim),
+      lead_(pad.before),
+      stride_(pad.before + dim + pad.after),
       max_batch_(max_batch),
       observed_cap_(observed_capacity),
       predicted_cap_(predicted_capacity),
-      observed_data_(static_cast<size_t>(observed_capacity) * max_batch * dim),
-      predicted_data_(static_cast<size_t>(predicted_capacity) * max_batch * dim) {}
+      observed_data_(static_cast<size_t>(observed_capacity) * max_batch * stride_),
+      predicted_data_(static_cast<size_t>(predicted_capacity) * max_batch * stride_) {}
 
 float* FrameStore::observed_frame(int64_t abs, int b) {
-  return observed_data_.data() + (ring_index(abs, observed_cap_) * max_batch_ + b) * dim_;
+  return observed_data_.data() + (ring_index(abs, observed_cap_) * max_batch_ + b) * stride_ + lead_;
 }
 
 float* FrameStore::predicted_frame(int64_t abs, int b) {
-  return predicted_data_.data() + (ring_index(abs, predicted_cap_) * max_batch_ + b) * dim_;
+  return predicted_data_.data() + (ring_index(abs, predicted_cap_) * max_batch_ + b) * stride_ + lead_;
 }
 
 const float* FrameStore::frame(int64_t abs, int b) const {
-  if (abs < observed_) return observed_data_.data() + (ring_index(abs, observed_cap_) * max_batch_ + b) * dim_;
-  return predicted_data_.data() + (ring_index(abs, predicted_cap_) * max_batch_ + b) * dim_;
+  if (abs < observed_)
+    return observed_data_.data() + (ring_index(abs, observed_cap_) * max_batch_ + b) * stride_ + lead_;
+  return predicted_data_.data() + (ring_index(abs, predicted_cap_) * max_batch_ + b) * stride_ + lead_;
 }
 
 // ---------------------------------------------------------------------------------------
 
 EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team)
     : enc_(enc), team_(team), plan_(make_encoder_plan(enc)), slope_(slope), max_batch_(max_batch), max_windows_(max_windows) {
-  size_t col_floats = kColBudgetFloats, out_floats = 0, work = 0;
+  size_t work = 0, zeros = 0;
+  int kernel_t = 1, widest = 1;
   for (int l = 0; l < 3; ++l) {
     const kernels::ConvShape& s = enc.conv[l];
-    row_floats_[l] = s.out_w * s.out_c;
+    const RowPadding pad = l < 2 ? row_padding(enc.conv[l + 1]) : RowPadding{};
+    row_lead_[l] = pad.before * s.out_c;
+    row_floats_[l] = (pad.before + s.out_w + pad.after) * s.out_c;
     const int range = plan_.max_offset[l] - plan_.min_offset[l] + 1;
     // Persistent rows must survive until the window has slid past them (frames + a period);
     // ephemeral ones only across one block.
@@ -117,19 +130,21 @@ EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, i
       ring->key.assign(static_cast<size_t>(ring->capacity), -1);
     }
     edges_[l].resize(static_cast<size_t>(max_windows) * plan_.edge_rows[l] * max_batch * row_floats_[l]);
-    const size_t pair_floats = static_cast<size_t>(s.out_w) * s.patch();
-    col_floats = std::max(col_floats, pair_floats);
     work = std::max(work, static_cast<size_t>(max_windows) * s.out_t);
+    const RowPadding in_pad = row_padding(s);
+    zeros = std::max(zeros, static_cast<size_t>(in_pad.before + s.in_w + in_pad.after) * s.in_c);
+    kernel_t = std::max(kernel_t, s.kernel_t);
+    widest = std::max(widest, s.out_w);
+    table_rows_ = std::max(table_rows_, static_cast<int>(std::min<int64_t>(
+                                            kGemmRowsPerCall, int64_t{max_windows} * s.out_t * max_batch * s.out_w)));
   }
-  for (int l = 0; l < 3; ++l) {
-    const kernels::ConvShape& s = enc.conv[l];
-    const size_t max_pairs = static_cast<size_t>(max_windows) * s.out_t * max_batch;
-    const size_t pairs = std::min(max_pairs, col_floats / (static_cast<size_t>(s.out_w) * s.patch()));
-    out_floats = std::max(out_floats, pairs * row_floats_[l]);
-  }
-  col_.resize(col_floats);
-  out_.resize(out_floats);
-  fc_in_.resize(static_cast<size_t>(max_windows) * max_batch * enc.fc.in);
+  table_rows_ = std::max(table_rows_, widest);  // one (row, sequence) pair always fits
+  zeros_.assign(zeros, 0.f);
+  a_table_.resize(static_cast<size_t>(table_rows_) * kernel_t);
+  c_table_.resize(static_cast<size_t>(table_rows_));
+  const size_t windows_rows = static_cast<size_t>(max_windows) * max_batch;
+  fc_table_.resize(windows_rows * enc.conv[2].out_t);
+  out_table_.resize(windows_rows);
   work_.reserve(work);
 }
 
@@ -145,26 +160,30 @@ void EncoderCache::forget_predictions() {
 }
 
 size_t EncoderCache::bytes() const {
-  size_t n = col_.size() + out_.size() + fc_in_.size();
+  size_t n = zeros_.size();
   for (int l = 0; l < 3; ++l) n += persistent_[l].data.size() + ephemeral_[l].data.size() + edges_[l].size();
-  return n * sizeof(float);
+  const size_t tables = a_table_.size() + c_table_.size() + fc_table_.size() + out_table_.size();
+  return n * sizeof(float) + tables * sizeof(float*);
 }
 
 const float* EncoderCache::row_of(int layer, const int64_t* starts, int window, int row, int b) const {
   const RowPlan& p = plan_.layers[layer][row];
   if (!p.interior)
     return edges_[layer].data() +
-           ((static_cast<size_t>(window) * plan_.edge_rows[layer] + p.edge_index) * max_batch_ + b) * row_floats_[layer];
+           ((static_cast<size_t>(window) * plan_.edge_rows[layer] + p.edge_index) * max_batch_ + b) *
+               row_floats_[layer] +
+           row_lead_[layer];
   const int64_t key = starts[window] + p.offset;
   const Ring& ring = (key + plan_.span[layer] < observed_) ? persistent_[layer] : ephemeral_[layer];
-  return ring.data.data() + (ring_index(key, ring.capacity) * max_batch_ + b) * row_floats_[layer];
+  return ring.data.data() + (ring_index(key, ring.capacity) * max_batch_ + b) * row_floats_[layer] + row_lead_[layer];
 }
 
 const float* EncoderCache::input_row(const FrameStore& frames, int layer, const int64_t* starts, int window, int t,
                                      int b) const {
-  if (t < 0) return nullptr;
-  if (layer == 0) return frames.frame(starts[window] + t, b);
-  return row_of(layer - 1, starts, window, t, b);
+  if (t < 0) return zeros_.data();
+  const kernels::ConvShape& s = enc_.conv[layer];
+  const float* row = layer == 0 ? frames.frame(starts[window] + t, b) : row_of(layer - 1, starts, window, t, b);
+  return row - static_cast<size_t>(s.pad_w) * s.in_c;
 }
 
 void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t* starts, int n, int batch) {
@@ -194,52 +213,53 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
   rows_computed_ += static_cast<int64_t>(work_.size());
   macs_ += static_cast<int64_t>(work_.size()) * batch * s.out_w * s.patch() * s.out_c;
 
-  // Unfold, multiply and scatter in chunks of (row, sequence) pairs that fit col_.
-  const size_t pair_floats = static_cast<size_t>(s.out_w) * s.patch();
+  // Each output position's patch is kernel_t pieces, one per input row, read where the rows
+  // are kept; results go straight into the rows' slots. In calls of at most table_rows_
+  // positions, whole (row, sequence) pairs at a time.
+  const size_t in_step = static_cast<size_t>(s.stride_w) * s.in_c;  // floats between positions' patches
   const size_t total = work_.size() * batch;
-  const size_t per_chunk = std::max<size_t>(1, std::min(col_.size() / pair_floats, out_.size() / rf));
-  constexpr int kMaxKernelT = 64;
+  const size_t per_call = std::max<size_t>(1, static_cast<size_t>(table_rows_) / s.out_w);
   const float* in_rows[kMaxKernelT];
-  for (size_t first = 0; first < total; first += per_chunk) {
-    const size_t last = std::min(total, first + per_chunk);
+  for (size_t first = 0; first < total; first += per_call) {
+    const size_t last = std::min(total, first + per_call);
+    const float** a = a_table_.data();
+    float** c = c_table_.data();
     for (size_t q = first; q < last; ++q) {
       const Work& w = work_[q / batch];
       const int b = static_cast<int>(q % batch);
       const RowPlan& p = rows[w.row];
       for (int j = 0; j < s.kernel_t; ++j) in_rows[j] = input_row(frames, layer, starts, w.window, p.inputs[j], b);
-      kernels::im2col_row(s, in_rows, col_.data() + (q - first) * pair_floats);
+      float* dest = w.dest + b * rf + row_lead_[layer];
+      for (int ow = 0; ow < s.out_w; ++ow) {
+        for (int j = 0; j < s.kernel_t; ++j) *a++ = in_rows[j] + ow * in_step;
+        *c++ = dest + static_cast<size_t>(ow) * s.out_c;
+      }
     }
     const int m = static_cast<int>((last - first) * s.out_w);
-    parallel_packed_gemm(team_, m, col_.data(), s.patch(), enc_.conv_weight[layer], out_.data(), s.out_c, false,
-                         {nullptr, true, slope_});
-    for (size_t q = first; q < last; ++q) {
-      const Work& w = work_[q / batch];
-      const int b = static_cast<int>(q % batch);
-      std::memcpy(w.dest + b * rf, out_.data() + (q - first) * rf, rf * sizeof(float));
-    }
+    parallel_packed_gemm_rows(team_, m, a_table_.data(), s.kernel_t, enc_.conv_weight[layer], c_table_.data(), false,
+                              {nullptr, true, slope_});
   }
 }
 
-const float* EncoderCache::features(const FrameStore& frames, const int64_t* starts, int n, int batch) {
+RowPieces EncoderCache::features(const FrameStore& frames, const int64_t* starts, int n, int batch) {
   observed_ = frames.observed();
   for (int l = 0; l < 3; ++l) run_layer(frames, l, starts, n, batch);
-  // Flatten: the rows of the last layer side by side, in the (time, dim, channel) order the
-  // packed FC weights expect.
+  // Flattened in (time, dim, channel) order, as the packed FC weights expect: the last
+  // layer's rows side by side.
   const int rows = enc_.conv[2].out_t;
-  const size_t rf = static_cast<size_t>(row_floats_[2]);
+  const float** t = fc_table_.data();
   for (int i = 0; i < n; ++i)
-    for (int b = 0; b < batch; ++b) {
-      float* dst = fc_in_.data() + (static_cast<size_t>(i) * batch + b) * enc_.fc.in;
-      for (int r = 0; r < rows; ++r) std::memcpy(dst + r * rf, row_of(2, starts, i, r, b), rf * sizeof(float));
-    }
-  return fc_in_.data();
+    for (int b = 0; b < batch; ++b)
+      for (int r = 0; r < rows; ++r) *t++ = row_of(2, starts, i, r, b);
+  return {fc_table_.data(), rows};
 }
 
 void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out) {
-  features(frames, starts, n, batch);
+  const RowPieces in = features(frames, starts, n, batch);
   macs_ += static_cast<int64_t>(n) * batch * enc_.fc.in * enc_.fc.out;
-  parallel_packed_gemm(team_, n * batch, fc_in_.data(), enc_.fc.in, enc_.fc.weight, out, enc_.fc.out, false,
-                       {enc_.fc.bias.data(), false, 0.f});
+  for (int i = 0; i < n * batch; ++i) out_table_[i] = out + static_cast<size_t>(i) * enc_.fc.out;
+  parallel_packed_gemm_rows(team_, n * batch, in.pieces, in.segments, enc_.fc.weight, out_table_.data(), false,
+                            {enc_.fc.bias.data(), false, 0.f});
 }
 
 // ---------------------------------------------------------------------------------------
@@ -252,6 +272,12 @@ int block_size(const Model::Impl& m) {
   return std::max(1, m.config.window - make_encoder_plan(m.short_encoder).last_frame_read);
 }
 
+// Both encoders' conv1 read the same frames.
+RowPadding frame_padding(const Model::Impl& m) {
+  const RowPadding a = row_padding(m.long_encoder.conv[0]), b = row_padding(m.short_encoder.conv[0]);
+  return {std::max(a.before, b.before), std::max(a.after, b.after)};
+}
+
 }  // namespace
 
 ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPool* team)
@@ -259,7 +285,8 @@ ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPo
       team_(team),
       max_batch_(max_batch),
       block_(block_size(model)),
-      frames_(model.config.input_dim, max_batch, model.config.seed_length, model.config.window + block_ + 1),
+      frames_(model.config.input_dim, frame_padding(model), max_batch, model.config.seed_length,
+              model.config.window + block_ + 1),
       long_(model.long_encoder, model.config.leaky_slope, max_batch, 1, team),
       short_(model.short_encoder, model.config.leaky_slope, max_batch, block_, team) {
   const Config& c = m_.config;
@@ -269,6 +296,7 @@ ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPo
   decoder_base_.resize(b * c.decoder_hidden);
   decoder_h_.resize(block_ * b * c.decoder_hidden);
   x_hat_.resize(block_ * b * c.input_dim);
+  for (size_t i = 0; i < block_ * b; ++i) decoder_h_rows_.push_back(decoder_h_.data() + i * c.decoder_hidden);
   starts_.resize(static_cast<size_t>(block_));
 }
 
@@ -320,10 +348,10 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
                   sizeof(float) * batch * dec);
     const kernels::Epilogue leaky{nullptr, true, c.leaky_slope};
     if (folded) {  // z_short is never formed: features * (short.fc * fc1's z_short half)
-      const float* features = short_.features(frames_, starts_.data(), n, batch);
+      const RowPieces features = short_.features(frames_, starts_.data(), n, batch);
       decoder_macs_ += static_cast<int64_t>(n) * batch * m_.short_fc1.in * dec;
-      parallel_packed_gemm(team_, n * batch, features, m_.short_fc1.in, m_.short_fc1.weight, decoder_h_.data(), dec,
-                           /*accumulate=*/true, leaky);
+      parallel_packed_gemm_rows(team_, n * batch, features.pieces, features.segments, m_.short_fc1.weight,
+                                decoder_h_rows_.data(), /*accumulate=*/true, leaky);
     } else {
       short_.encode(frames_, starts_.data(), n, batch, z_short_.data());
       decoder_macs_ += static_cast<int64_t>(n) * batch * H * dec;

@@ -44,11 +44,21 @@ struct EncoderPlan {
 
 EncoderPlan make_encoder_plan(const ConvEncoder& enc);
 
+// Columns of zeros a layer's input rows are stored with, so that every output position's
+// patch lies inside its input row (no im2col): `before` = the layer's pad_w, `after` what
+// the last position reads past the row's end.
+struct RowPadding {
+  int before = 0, after = 0;
+};
+RowPadding row_padding(const kernels::ConvShape& s);
+
 // Normalized frames by absolute index, for `batch` sequences: observed frames (seed or
-// pushed) below `observed`, the current forecast's predictions from there on.
+// pushed) below `observed`, the current forecast's predictions from there on. Each frame is
+// stored between pad.before and pad.after zeros (conv1's padding); the pointers returned
+// point at its first dim.
 class FrameStore {
  public:
-  FrameStore(int dim, int max_batch, int observed_capacity, int predicted_capacity);
+  FrameStore(int dim, RowPadding pad, int max_batch, int observed_capacity, int predicted_capacity);
   int64_t observed() const { return observed_; }
   void set_observed(int64_t n) { observed_ = n; }
   float* observed_frame(int64_t abs, int b);
@@ -57,9 +67,16 @@ class FrameStore {
   size_t bytes() const { return (observed_data_.size() + predicted_data_.size()) * sizeof(float); }
 
  private:
-  int dim_, max_batch_, observed_cap_, predicted_cap_;
+  int dim_, lead_, stride_, max_batch_, observed_cap_, predicted_cap_;
   int64_t observed_ = 0;
   std::vector<float> observed_data_, predicted_data_;
+};
+
+// Rows of a GEMM operand as pieces: row i is the concatenation of pieces[i * segments + j],
+// j < segments (packed_gemm_rows).
+struct RowPieces {
+  const float* const* pieces = nullptr;
+  int segments = 0;
 };
 
 class EncoderCache {
@@ -71,9 +88,9 @@ class EncoderCache {
   // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
   // out[(i * batch + b) * fc.out ...].
   void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out);
-  // The same windows' conv features before the FC, (i * batch + b) x fc.in; valid until the
-  // next call.
-  const float* features(const FrameStore& frames, const int64_t* starts, int n, int batch);
+  // The same windows' conv features before the FC, row i * batch + b of fc.in floats, as the
+  // last conv layer's rows where they are cached; valid until the next call.
+  RowPieces features(const FrameStore& frames, const int64_t* starts, int n, int batch);
   size_t bytes() const;
   int64_t rows_computed() const { return rows_computed_; }  // conv rows, summed over layers
   int64_t multiply_adds() const { return macs_; }           // executed, since construction
@@ -91,6 +108,7 @@ class EncoderCache {
 
   float* slot(Ring& ring, int layer, int64_t key);
   const float* row_of(int layer, const int64_t* starts, int window, int row, int b) const;
+  // Input row t of `layer`, at its padded start (pad_w columns before its first column).
   const float* input_row(const FrameStore& frames, int layer, const int64_t* starts, int window, int t, int b) const;
   void run_layer(const FrameStore& frames, int layer, const int64_t* starts, int n, int batch);
 
@@ -99,11 +117,15 @@ class EncoderCache {
   EncoderPlan plan_;
   float slope_;
   int max_batch_, max_windows_;
-  std::array<int, 3> row_floats_{};
+  std::array<int, 3> row_floats_{};  // a stored row: the next layer's padding around out_w x out_c
+  std::array<int, 3> row_lead_{};    // floats of padding before a stored row's first column
   std::array<Ring, 3> persistent_, ephemeral_;
   std::array<std::vector<float>, 3> edges_;  // max_windows x edge_rows x max_batch x row_floats
   std::vector<Work> work_;
-  std::vector<float> col_, out_, fc_in_;
+  std::vector<float> zeros_;  // a padding input row
+  int table_rows_ = 0;        // GEMM rows per call
+  std::vector<const float*> a_table_, fc_table_;
+  std::vector<float*> c_table_, out_table_;
   int64_t observed_ = 0;  // frames.observed() of the current encode()
   int64_t rows_computed_ = 0;
   int64_t macs_ = 0;
@@ -143,6 +165,7 @@ class ForecastEngine {
   FrameStore frames_;
   EncoderCache long_, short_;
   std::vector<float> z_long_, z_short_, decoder_base_, decoder_h_, x_hat_;
+  std::vector<float*> decoder_h_rows_;
   std::vector<int64_t> starts_;
   int64_t decoder_macs_ = 0;
 };

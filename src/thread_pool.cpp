@@ -101,11 +101,14 @@ namespace {
 
 struct GemmJob {
   int m;
-  const float* a;
+  const float* a;  // contiguous A and C (rows == nullptr) ...
   int lda;
-  const kernels::PackedMatrix* b;
   float* c;
   int ldc;
+  const float* const* a_rows;  // ... or row tables
+  int segments;
+  float* const* c_rows;
+  const kernels::PackedMatrix* b;
   bool accumulate;
   const kernels::Epilogue* epilogue;
   int parts;
@@ -115,21 +118,42 @@ void run_gemm_part(void* ctx, int k) {
   const GemmJob& j = *static_cast<const GemmJob*>(ctx);
   const int panels = j.b->panels();
   const int begin = panels * k / j.parts, end = panels * (k + 1) / j.parts;
-  kernels::packed_gemm(j.m, j.a, j.lda, *j.b, j.c, j.ldc, j.accumulate, *j.epilogue, begin, end);
+  if (j.a_rows) {
+    kernels::packed_gemm_rows(j.m, j.a_rows, j.segments, *j.b, j.c_rows, j.accumulate, *j.epilogue, begin, end);
+  } else {
+    kernels::packed_gemm(j.m, j.a, j.lda, *j.b, j.c, j.ldc, j.accumulate, *j.epilogue, begin, end);
+  }
+}
+
+// Below ~64k multiply-adds a fork-join costs more than it saves.
+int gemm_parts(const WorkerPool* pool, int m, const kernels::PackedMatrix& b) {
+  const int64_t work = static_cast<int64_t>(m) * b.n * b.k;
+  const int parts = pool ? std::min(pool->size(), b.panels()) : 1;
+  return (parts < 2 || work < (int64_t{1} << 16)) ? 1 : parts;
 }
 
 }  // namespace
 
 void parallel_packed_gemm(WorkerPool* pool, int m, const float* a, int lda, const kernels::PackedMatrix& b, float* c,
                           int ldc, bool accumulate, const kernels::Epilogue& epilogue) {
-  // Below ~64k multiply-adds a fork-join costs more than it saves.
-  const int64_t work = static_cast<int64_t>(m) * b.n * b.k;
-  const int parts = pool ? std::min(pool->size(), b.panels()) : 1;
-  if (parts < 2 || work < (int64_t{1} << 16)) {
+  const int parts = gemm_parts(pool, m, b);
+  if (parts == 1) {
     kernels::packed_gemm(m, a, lda, b, c, ldc, accumulate, epilogue);
     return;
   }
-  GemmJob job{m, a, lda, &b, c, ldc, accumulate, &epilogue, parts};
+  GemmJob job{m, a, lda, c, ldc, nullptr, 0, nullptr, &b, accumulate, &epilogue, parts};
+  pool->run(parts, run_gemm_part, &job);
+}
+
+void parallel_packed_gemm_rows(WorkerPool* pool, int m, const float* const* a, int segments,
+                               const kernels::PackedMatrix& b, float* const* c, bool accumulate,
+                               const kernels::Epilogue& epilogue) {
+  const int parts = gemm_parts(pool, m, b);
+  if (parts == 1) {
+    kernels::packed_gemm_rows(m, a, segments, b, c, accumulate, epilogue);
+    return;
+  }
+  GemmJob job{m, nullptr, 0, nullptr, 0, a, segments, c, &b, accumulate, &epilogue, parts};
   pool->run(parts, run_gemm_part, &job);
 }
 

@@ -53,5 +53,9 @@ class WorkerPool {
 // streams only its share of the weights. Results are bit-identical to one thread's.
 void parallel_packed_gemm(WorkerPool* pool, int m, const float* a, int lda, const kernels::PackedMatrix& b, float* c,
                           int ldc, bool accumulate, const kernels::Epilogue& epilogue = {});
+// The same for packed_gemm_rows (A and C as row tables).
+void parallel_packed_gemm_rows(WorkerPool* pool, int m, const float* const* a, int segments,
+                               const kernels::PackedMatrix& b, float* const* c, bool accumulate,
+                               const kernels::Epilogue& epilogue = {});
 
 }  // namespace convmotion

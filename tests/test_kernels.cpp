@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
@@ -24,6 +26,18 @@ ConvShape make_shape(int t, int w, int c_in, int c_out, int kt, int kw, int st, 
   EXPECT_TRUE(kernels::conv_axis(t, kt, st, same, &s.out_t, &s.pad_t));
   EXPECT_TRUE(kernels::conv_axis(w, kw, sw, same, &s.out_w, &s.pad_w));
   return s;
+}
+
+// The portable kernel on a contiguous A and C, through row tables.
+void generic_gemm(int m, const float* a, int lda, const kernels::PackedMatrix& b, float* c, int ldc, bool accumulate,
+                  const kernels::Epilogue& epilogue = {}) {
+  std::vector<const float*> a_rows(static_cast<size_t>(m));
+  std::vector<float*> c_rows(static_cast<size_t>(m));
+  for (int i = 0; i < m; ++i) {
+    a_rows[i] = a + static_cast<size_t>(i) * lda;
+    c_rows[i] = c + static_cast<size_t>(i) * ldc;
+  }
+  kernels::packed_gemm_rows_generic(m, a_rows.data(), 1, b, c_rows.data(), accumulate, epilogue, 0, b.panels());
 }
 
 // im2col + GEMM + leaky ReLU against the direct convolution.
@@ -102,7 +116,7 @@ TEST(PackedGemm, MatchesCblasAtOddSizes) {
       std::vector<float> want = c0, fast = c0, generic = c0;
       kernels::gemm(m, n, k, a.data(), b.data(), want.data(), accumulate);
       kernels::packed_gemm(m, a.data(), k, packed, fast.data(), n, accumulate);
-      kernels::packed_gemm_generic(m, a.data(), k, packed, generic.data(), n, accumulate, {}, 0, packed.panels());
+      generic_gemm(m, a.data(), k, packed, generic.data(), n, accumulate);
       double worst = 0.0;
       for (size_t i = 0; i < want.size(); ++i) worst = std::max(worst, std::abs(double(fast[i]) - want[i]));
       EXPECT_LT(worst, 2e-6 * k) << m << "x" << n << "x" << k;
@@ -123,7 +137,7 @@ TEST(PackedGemm, EpilogueAddsBiasThenAppliesLeakyRelu) {
   kernels::bias_leaky_relu(want.data(), m, n, bias.data(), 0.2f);
   const kernels::Epilogue epilogue{bias.data(), true, 0.2f};
   kernels::packed_gemm(m, a.data(), k, packed, fast.data(), n, false, epilogue);
-  kernels::packed_gemm_generic(m, a.data(), k, packed, generic.data(), n, false, epilogue, 0, packed.panels());
+  generic_gemm(m, a.data(), k, packed, generic.data(), n, false, epilogue);
   EXPECT_EQ(fast, want);
   EXPECT_EQ(generic, want);
 }
@@ -146,6 +160,105 @@ TEST(PackedGemm, RowsDoNotDependOnHowManyRowsOrPanelsACallCovers) {
                            n, false, {}, 2, packed.panels());
     }
     EXPECT_EQ(part, all) << rows << " rows a call";
+  }
+}
+
+// Rows given as pieces scattered in memory give the same bits as the same rows laid out
+// contiguously, on both kernels, at odd sizes, with accumulation, epilogue and panel ranges.
+TEST(PackedGemmRows, PiecesGiveTheSameBitsAsTheConcatenatedRows) {
+  const int shapes[][4] = {{1, 1, 1, 1}, {13, 128, 448, 2}, {7, 75, 111, 3}, {23, 17, 14, 2}, {5, 520, 1024, 2}};
+  uint32_t seed = 90;
+  for (const auto& shape : shapes) {
+    const int m = shape[0], n = shape[1], segments = shape[3], k = shape[2];
+    const int piece = k / segments;
+    const auto a = testing::random_floats(static_cast<size_t>(m) * k, ++seed);
+    const auto b = testing::random_floats(static_cast<size_t>(k) * n, ++seed);
+    const auto c0 = testing::random_floats(static_cast<size_t>(m) * n, ++seed);
+    const auto bias = testing::random_floats(n, ++seed);
+    const kernels::PackedMatrix packed = kernels::pack_b(b.data(), k, n);
+    // The pieces of each row, copied out of order into one buffer, and C rows in reverse order.
+    std::vector<float> scattered(a.size());
+    std::vector<const float*> pieces(static_cast<size_t>(m) * segments);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < segments; ++j) {
+        const size_t slot = static_cast<size_t>((m - 1 - i) * segments + (segments - 1 - j)) * piece;
+        std::copy_n(a.data() + static_cast<size_t>(i) * k + j * piece, piece, scattered.data() + slot);
+        pieces[static_cast<size_t>(i) * segments + j] = scattered.data() + slot;
+      }
+    for (bool accumulate : {false, true})
+      for (bool leaky : {false, true}) {
+        const kernels::Epilogue epilogue{bias.data(), leaky, 0.2f};
+        std::vector<float> want = c0;
+        kernels::packed_gemm(m, a.data(), k, packed, want.data(), n, accumulate, epilogue);
+        for (bool portable : {false, true}) {
+          std::vector<float> got(c0.size());
+          std::vector<float*> c_rows(static_cast<size_t>(m));
+          for (int i = 0; i < m; ++i) {
+            c_rows[i] = got.data() + static_cast<size_t>(m - 1 - i) * n;
+            std::copy_n(c0.data() + static_cast<size_t>(i) * n, n, c_rows[i]);
+          }
+          const int split = packed.panels() / 2;  // two calls, as two threads make
+          for (auto [begin, end] : {std::pair{0, split}, std::pair{split, packed.panels()}}) {
+            if (portable) {
+              kernels::packed_gemm_rows_generic(m, pieces.data(), segments, packed, c_rows.data(), accumulate, epilogue,
+                                                begin, end);
+            } else {
+              kernels::packed_gemm_rows(m, pieces.data(), segments, packed, c_rows.data(), accumulate, epilogue, begin,
+                                        end);
+            }
+          }
+          for (int i = 0; i < m; ++i)
+            for (int j = 0; j < n; ++j)
+              ASSERT_EQ(got[static_cast<size_t>(m - 1 - i) * n + j], want[static_cast<size_t>(i) * n + j])
+                  << m << "x" << n << "x" << k << " in " << segments << " pieces, row " << i << " col " << j
+                  << (portable ? " (portable)" : "") << " acc " << accumulate << " leaky " << leaky;
+        }
+      }
+  }
+}
+
+TEST(PackedGemmRows, RejectsAKThatIsNotWholePieces) {
+  const auto b = testing::random_floats(10 * 4, 1);
+  const kernels::PackedMatrix packed = kernels::pack_b(b.data(), 10, 4);
+  std::vector<float> a(10), c(4);
+  const float* a_rows[3] = {a.data(), a.data(), a.data()};
+  float* c_rows[1] = {c.data()};
+  EXPECT_THROW(kernels::packed_gemm_rows(1, a_rows, 3, packed, c_rows, false), std::invalid_argument);
+}
+
+// A convolution read in place (each position's patch = kernel_t pieces of zero-padded input
+// rows) equals im2col + GEMM, bit for bit, at `same` padding where patches overhang both ends.
+TEST(PackedGemmRows, ImplicitConvolutionEqualsIm2colGemm) {
+  for (bool same : {false, true}) {
+    const ConvShape s = make_shape(9, 23, 5, 19, 2, 7, 2, 2, same);
+    const int last = (s.out_w - 1) * s.stride_w - s.pad_w + s.kernel_w;
+    const int before = s.pad_w, after = std::max(0, last - s.in_w), padded = before + s.in_w + after;
+    const auto in = testing::random_floats(static_cast<size_t>(s.in_t) * s.in_w * s.in_c, 5);
+    std::vector<float> rows(static_cast<size_t>(s.in_t) * padded * s.in_c, 0.f), zeros(rows.size() / s.in_t, 0.f);
+    for (int t = 0; t < s.in_t; ++t)
+      std::copy_n(in.data() + static_cast<size_t>(t) * s.in_w * s.in_c, s.in_w * s.in_c,
+                  rows.data() + (static_cast<size_t>(t) * padded + before) * s.in_c);
+    const auto w = testing::random_floats(static_cast<size_t>(s.patch()) * s.out_c, 6);
+    const kernels::PackedMatrix packed = kernels::pack_b(w.data(), s.patch(), s.out_c);
+    std::vector<float> col(static_cast<size_t>(s.positions()) * s.patch());
+    kernels::im2col(s, in.data(), 0, s.out_t, col.data());
+    std::vector<float> want(static_cast<size_t>(s.positions()) * s.out_c), got(want.size());
+    const kernels::Epilogue leaky{nullptr, true, 0.2f};
+    kernels::packed_gemm(s.positions(), col.data(), s.patch(), packed, want.data(), s.out_c, false, leaky);
+    std::vector<const float*> pieces;
+    std::vector<float*> c_rows;
+    for (int ot = 0; ot < s.out_t; ++ot)
+      for (int ow = 0; ow < s.out_w; ++ow) {
+        for (int kt = 0; kt < s.kernel_t; ++kt) {
+          const int t = ot * s.stride_t - s.pad_t + kt;
+          const float* row =
+              (t < 0 || t >= s.in_t) ? zeros.data() : rows.data() + static_cast<size_t>(t) * padded * s.in_c;
+          pieces.push_back(row + static_cast<size_t>(ow) * s.stride_w * s.in_c);
+        }
+        c_rows.push_back(got.data() + (static_cast<size_t>(ot) * s.out_w + ow) * s.out_c);
+      }
+    kernels::packed_gemm_rows(s.positions(), pieces.data(), s.kernel_t, packed, c_rows.data(), false, leaky);
+    EXPECT_EQ(got, want) << (same ? "same" : "valid");
   }
 }
 

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace convmotion::kernels {
 
 // Defined in packed_gemm_avx512.cpp, compiled for AVX-512.
-void packed_gemm_avx512(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                        const Epilogue& epilogue, int panel_begin, int panel_end);
+void packed_gemm_rows_avx512(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
+                             bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end);
 
 PackedMatrix pack_b(const float* b, int k, int n) {
   PackedMatrix p;
@@ -28,17 +30,21 @@ std::vector<float> unpack_b(const PackedMatrix& p) {
   return b;
 }
 
-void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                         const Epilogue& epilogue, int panel_begin, int panel_end) {
+void packed_gemm_rows_generic(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
+                              bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
+  const int seg_len = b.k / segments;
   for (int p = panel_begin; p < panel_end; ++p) {
     const float* bp = b.data.data() + static_cast<size_t>(p) * b.k * kPanel;
     const int cols = std::min(kPanel, b.n - p * kPanel);
     for (int i = 0; i < m; ++i) {
-      float* ci = c + static_cast<size_t>(i) * ldc + p * kPanel;
-      const float* ai = a + static_cast<size_t>(i) * lda;
+      float* ci = c[i] + p * kPanel;
       for (int j = 0; j < cols; ++j) {
         float acc = accumulate ? ci[j] : 0.f;
-        for (int kk = 0; kk < b.k; ++kk) acc = std::fma(ai[kk], bp[static_cast<size_t>(kk) * kPanel + j], acc);
+        for (int s = 0; s < segments; ++s) {
+          const float* piece = a[static_cast<size_t>(i) * segments + s];
+          const float* bs = bp + static_cast<size_t>(s) * seg_len * kPanel;
+          for (int kk = 0; kk < seg_len; ++kk) acc = std::fma(piece[kk], bs[static_cast<size_t>(kk) * kPanel + j], acc);
+        }
         if (epilogue.bias) acc += epilogue.bias[p * kPanel + j];
         if (epilogue.leaky_relu && !(acc > 0.f)) acc *= epilogue.slope;
         ci[j] = acc;
@@ -49,23 +55,43 @@ void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, 
 
 namespace {
 
-using Kernel = void (*)(int, const float*, int, const PackedMatrix&, float*, int, bool, const Epilogue&, int, int);
+using Kernel = void (*)(int, const float* const*, int, const PackedMatrix&, float* const*, bool, const Epilogue&, int,
+                        int);
 
 Kernel pick_kernel() {
 #if defined(__x86_64__) && defined(CONVMOTION_HAVE_AVX512_KERNEL)
-  if (__builtin_cpu_supports("avx512f")) return packed_gemm_avx512;
+  if (__builtin_cpu_supports("avx512f")) return packed_gemm_rows_avx512;
 #endif
-  return packed_gemm_generic;
+  return packed_gemm_rows_generic;
 }
 
 }  // namespace
 
-void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                 const Epilogue& epilogue, int panel_begin, int panel_end) {
+void packed_gemm_rows(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
+                      bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
   static const Kernel kernel = pick_kernel();  // the CPU does not change under us
+  if (segments < 1 || b.k % segments != 0)
+    throw std::invalid_argument("packed_gemm_rows: K " + std::to_string(b.k) + " is not " + std::to_string(segments) +
+                                " equal pieces");
   if (panel_end < 0) panel_end = b.panels();
   if (m <= 0 || panel_begin >= panel_end) return;
-  kernel(m, a, lda, b, c, ldc, accumulate, epilogue, panel_begin, panel_end);
+  kernel(m, a, segments, b, c, accumulate, epilogue, panel_begin, panel_end);
+}
+
+void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
+                 const Epilogue& epilogue, int panel_begin, int panel_end) {
+  // Row tables on the stack, a block of rows at a time: the kernels see one layout only.
+  constexpr int kBlock = 240;  // a multiple of the kernels' six-row tiles
+  const float* a_rows[kBlock];
+  float* c_rows[kBlock];
+  for (int i0 = 0; i0 < m; i0 += kBlock) {
+    const int mb = std::min(kBlock, m - i0);
+    for (int i = 0; i < mb; ++i) {
+      a_rows[i] = a + static_cast<size_t>(i0 + i) * lda;
+      c_rows[i] = c + static_cast<size_t>(i0 + i) * ldc;
+    }
+    packed_gemm_rows(mb, a_rows, 1, b, c_rows, accumulate, epilogue, panel_begin, panel_end);
+  }
 }
 
 }  // namespace convmotion::kernels

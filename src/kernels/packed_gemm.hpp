@@ -40,9 +40,19 @@ std::vector<float> unpack_b(const PackedMatrix& p);
 void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
                  const Epilogue& epilogue = {}, int panel_begin = 0, int panel_end = -1);
 
+// The same product with A and C given row by row, so a convolution reads its patches where
+// they already are (implicit im2col) and writes its rows where they are kept: row i of A is
+// the concatenation of `segments` pieces of b.k / segments floats, a[i * segments + j]
+// pointing at piece j; row i of C is c[i]. A conv output position's patch is kernel_t such
+// pieces, one per input row (kernel_w x in_c contiguous floats of a channel-last row).
+// The multiply-add chain runs over the concatenated row in order, so the result is the
+// same, bit for bit, as packed_gemm on the unfolded (im2col) matrix.
+void packed_gemm_rows(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
+                      bool accumulate, const Epilogue& epilogue = {}, int panel_begin = 0, int panel_end = -1);
+
 // The portable kernel, same arithmetic as the vector one (for tests and CPUs without
 // AVX-512).
-void packed_gemm_generic(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                         const Epilogue& epilogue, int panel_begin, int panel_end);
+void packed_gemm_rows_generic(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
+                              bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end);
 
 }  // namespace convmotion::kernels

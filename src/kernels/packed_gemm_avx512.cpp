@@ -1,4 +1,4 @@
-// AVX-512 body of packed_gemm (packed_gemm.hpp). Compiled with -mavx512f; only called
+// AVX-512 body of packed_gemm_rows (packed_gemm.hpp). Compiled with -mavx512f; only called
 // after a CPU check.
 #include <immintrin.h>
 
@@ -9,27 +9,34 @@
 namespace convmotion::kernels {
 namespace {
 
-// R rows x P panels (P = 1 or 2) of C; `mask` selects the valid columns of the last panel.
+// R rows x P panels (P = 1 or 2) of C, columns [col, col + 16 P); `last_mask` selects the
+// valid columns of the last panel. a holds R x segments piece pointers, c R row pointers.
 template <int R, int P>
-inline void tile(const float* a, int lda, const float* b0, const float* b1, int k, float* c, int ldc,
-                 bool accumulate, __mmask16 last_mask, const float* bias, bool leaky, float slope) {
+inline void tile(const float* const* a, int segments, int seg_len, const float* b0, const float* b1, float* const* c,
+                 int col, bool accumulate, __mmask16 last_mask, const float* bias, bool leaky, float slope) {
   __m512 acc[R][P];
   for (int r = 0; r < R; ++r)
     for (int q = 0; q < P; ++q) {
       const __mmask16 m = (q == P - 1) ? last_mask : __mmask16(0xFFFF);
-      acc[r][q] = accumulate ? _mm512_maskz_loadu_ps(m, c + static_cast<size_t>(r) * ldc + q * kPanel)
-                             : _mm512_setzero_ps();
+      acc[r][q] = accumulate ? _mm512_maskz_loadu_ps(m, c[r] + col + q * kPanel) : _mm512_setzero_ps();
     }
-  for (int kk = 0; kk < k; ++kk) {
-    const __m512 v0 = _mm512_loadu_ps(b0 + static_cast<size_t>(kk) * kPanel);
-    const __m512 v1 = P == 2 ? _mm512_loadu_ps(b1 + static_cast<size_t>(kk) * kPanel) : v0;
-    for (int r = 0; r < R; ++r) {
-      const __m512 x = _mm512_set1_ps(a[static_cast<size_t>(r) * lda + kk]);
-      acc[r][0] = _mm512_fmadd_ps(x, v0, acc[r][0]);
-      if (P == 2) acc[r][P - 1] = _mm512_fmadd_ps(x, v1, acc[r][P - 1]);
+  const size_t seg_floats = static_cast<size_t>(seg_len) * kPanel;
+  for (int s = 0; s < segments; ++s) {
+    const float* ar[R];
+    for (int r = 0; r < R; ++r) ar[r] = a[r * segments + s];
+    const float* bs0 = b0 + s * seg_floats;
+    const float* bs1 = b1 + s * seg_floats;
+    for (int kk = 0; kk < seg_len; ++kk) {
+      const __m512 v0 = _mm512_loadu_ps(bs0 + static_cast<size_t>(kk) * kPanel);
+      const __m512 v1 = P == 2 ? _mm512_loadu_ps(bs1 + static_cast<size_t>(kk) * kPanel) : v0;
+      for (int r = 0; r < R; ++r) {
+        const __m512 x = _mm512_set1_ps(ar[r][kk]);
+        acc[r][0] = _mm512_fmadd_ps(x, v0, acc[r][0]);
+        if (P == 2) acc[r][P - 1] = _mm512_fmadd_ps(x, v1, acc[r][P - 1]);
+      }
     }
   }
-  const __m512 s = _mm512_set1_ps(slope);
+  const __m512 sl = _mm512_set1_ps(slope);
   for (int q = 0; q < P; ++q) {
     const __mmask16 m = (q == P - 1) ? last_mask : __mmask16(0xFFFF);
     const __m512 bq = bias ? _mm512_maskz_loadu_ps(m, bias + q * kPanel) : _mm512_setzero_ps();
@@ -39,58 +46,70 @@ inline void tile(const float* a, int lda, const float* b0, const float* b1, int 
       if (leaky) {
         // v > 0 keeps v, else v * slope (NaN takes the multiply, as in the scalar kernel).
         const __mmask16 positive = _mm512_cmp_ps_mask(v, _mm512_setzero_ps(), _CMP_GT_OQ);
-        v = _mm512_mask_blend_ps(positive, _mm512_mul_ps(v, s), v);
+        v = _mm512_mask_blend_ps(positive, _mm512_mul_ps(v, sl), v);
       }
-      _mm512_mask_storeu_ps(c + static_cast<size_t>(r) * ldc + q * kPanel, m, v);
+      _mm512_mask_storeu_ps(c[r] + col + q * kPanel, m, v);
     }
   }
 }
 
 template <int P>
-void rows(int m, const float* a, int lda, const float* b0, const float* b1, int k, float* c, int ldc, bool accumulate,
-          __mmask16 mask, const float* bias, bool leaky, float slope) {
+void rows(int m, const float* const* a, int segments, int seg_len, const float* b0, const float* b1, float* const* c,
+          int col, bool accumulate, __mmask16 mask, const float* bias, bool leaky, float slope) {
   int i = 0;
   for (; i + 6 <= m; i += 6)
-    tile<6, P>(a + static_cast<size_t>(i) * lda, lda, b0, b1, k, c + static_cast<size_t>(i) * ldc, ldc, accumulate,
-               mask, bias, leaky, slope);
-  const float* ai = a + static_cast<size_t>(i) * lda;
-  float* ci = c + static_cast<size_t>(i) * ldc;
+    tile<6, P>(a + static_cast<size_t>(i) * segments, segments, seg_len, b0, b1, c + i, col, accumulate, mask, bias,
+               leaky, slope);
+  const float* const* ai = a + static_cast<size_t>(i) * segments;
+  float* const* ci = c + i;
   switch (m - i) {
-    case 5: tile<5, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
-    case 4: tile<4, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
-    case 3: tile<3, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
-    case 2: tile<2, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
-    case 1: tile<1, P>(ai, lda, b0, b1, k, ci, ldc, accumulate, mask, bias, leaky, slope); break;
+    case 5:
+      tile<5, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      break;
+    case 4:
+      tile<4, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      break;
+    case 3:
+      tile<3, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      break;
+    case 2:
+      tile<2, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      break;
+    case 1:
+      tile<1, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      break;
     default: break;
   }
 }
 
 }  // namespace
 
-void packed_gemm_avx512(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
-                        const Epilogue& epilogue, int panel_begin, int panel_end) {
+void packed_gemm_rows_avx512(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
+                             bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
   const size_t panel_floats = static_cast<size_t>(b.k) * kPanel;
+  const int seg_len = b.k / segments;
   // Rows in blocks of about 256 KiB of A (L2), panels in pairs: a pair of B panels is
   // reused by every six-row tile of the block, and the tile's rows stay in L1.
   const int row_block = std::max(6, static_cast<int>((size_t{1} << 16) / std::max(1, b.k)) / 6 * 6);
   for (int i0 = 0; i0 < m; i0 += row_block) {
     const int mb = std::min(row_block, m - i0);
-    const float* ai = a + static_cast<size_t>(i0) * lda;
-    float* ci = c + static_cast<size_t>(i0) * ldc;
+    const float* const* ai = a + static_cast<size_t>(i0) * segments;
+    float* const* ci = c + i0;
     for (int p = panel_begin; p < panel_end;) {
       const float* b0 = b.data.data() + p * panel_floats;
       const int left = b.n - p * kPanel;  // columns from panel p on
+      const float* bias = epilogue.bias ? epilogue.bias + p * kPanel : nullptr;
       if (p + 1 < panel_end) {
         const int cols1 = std::min(kPanel, left - kPanel);
         const __mmask16 mask = static_cast<__mmask16>((1u << cols1) - 1u);
-        rows<2>(mb, ai, lda, b0, b0 + panel_floats, b.k, ci + p * kPanel, ldc, accumulate, mask,
-                epilogue.bias ? epilogue.bias + p * kPanel : nullptr, epilogue.leaky_relu, epilogue.slope);
+        rows<2>(mb, ai, segments, seg_len, b0, b0 + panel_floats, ci, p * kPanel, accumulate, mask, bias,
+                epilogue.leaky_relu, epilogue.slope);
         p += 2;
       } else {
         const int cols0 = std::min(kPanel, left);
         const __mmask16 mask = static_cast<__mmask16>((1u << cols0) - 1u);
-        rows<1>(mb, ai, lda, b0, b0, b.k, ci + p * kPanel, ldc, accumulate, mask,
-                epilogue.bias ? epilogue.bias + p * kPanel : nullptr, epilogue.leaky_relu, epilogue.slope);
+        rows<1>(mb, ai, segments, seg_len, b0, b0, ci, p * kPanel, accumulate, mask, bias, epilogue.leaky_relu,
+                epilogue.slope);
         p += 1;
       }
     }
