@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "aligned.hpp"
 #include "model_impl.hpp"
 #include "thread_pool.hpp"
 
@@ -69,7 +70,7 @@ class FrameStore {
  private:
   int dim_, lead_, stride_, max_batch_, observed_cap_, predicted_cap_;
   int64_t observed_ = 0;
-  std::vector<float> observed_data_, predicted_data_;
+  AlignedFloats observed_data_, predicted_data_;
 };
 
 // Rows of a GEMM operand as pieces: row i is the concatenation of pieces[i * segments + j],
@@ -98,7 +99,7 @@ class EncoderCache {
  private:
   struct Ring {
     int capacity = 0;
-    std::vector<float> data;     // capacity x max_batch x row_floats
+    AlignedFloats data;          // capacity x max_batch x row_floats
     std::vector<int64_t> key;    // -1: empty
   };
   struct Work {
@@ -120,7 +121,7 @@ class EncoderCache {
   std::array<int, 3> row_floats_{};  // a stored row: the next layer's padding around out_w x out_c
   std::array<int, 3> row_lead_{};    // floats of padding before a stored row's first column
   std::array<Ring, 3> persistent_, ephemeral_;
-  std::array<std::vector<float>, 3> edges_;  // max_windows x edge_rows x max_batch x row_floats
+  std::array<AlignedFloats, 3> edges_;  // max_windows x edge_rows x max_batch x row_floats
   std::vector<Work> work_;
   std::vector<float> zeros_;  // a padding input row
   int table_rows_ = 0;        // GEMM rows per call
@@ -164,7 +165,7 @@ class ForecastEngine {
   int max_batch_, block_;
   FrameStore frames_;
   EncoderCache long_, short_;
-  std::vector<float> z_long_, z_short_, decoder_base_, decoder_h_, x_hat_;
+  AlignedFloats z_long_, z_short_, decoder_base_, decoder_h_, x_hat_;
   std::vector<float*> decoder_h_rows_;
   std::vector<int64_t> starts_;
   int64_t decoder_macs_ = 0;

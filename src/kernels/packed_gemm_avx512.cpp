@@ -9,11 +9,17 @@
 namespace convmotion::kernels {
 namespace {
 
-// R rows x P panels (P = 1 or 2) of C, columns [col, col + 16 P); `last_mask` selects the
-// valid columns of the last panel. a holds R x segments piece pointers, c R row pointers.
+constexpr int kKChunk = 256;
+
+// R rows x P panels (P = 1 or 2) of C, columns [col, col + 16 P): multiply-adds
+// k0 <= k < k1 of each element's chain, resumed from C unless the chain starts here without
+// `accumulate`. The chunk that finishes the chain applies the epilogue; others store the
+// partial sums. `last_mask` selects the valid columns of the last panel; a holds R x
+// segments piece pointers, c R row pointers.
 template <int R, int P>
 inline void tile(const float* const* a, int segments, int seg_len, const float* b0, const float* b1, float* const* c,
-                 int col, bool accumulate, __mmask16 last_mask, const float* bias, bool leaky, float slope) {
+                 int col, bool accumulate, __mmask16 last_mask, const float* bias, bool leaky, float slope, int k0,
+                 int k1, bool finish) {
   __m512 acc[R][P];
   for (int r = 0; r < R; ++r)
     for (int q = 0; q < P; ++q) {
@@ -21,12 +27,13 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
       acc[r][q] = accumulate ? _mm512_maskz_loadu_ps(m, c[r] + col + q * kPanel) : _mm512_setzero_ps();
     }
   const size_t seg_floats = static_cast<size_t>(seg_len) * kPanel;
-  for (int s = 0; s < segments; ++s) {
+  for (int s = k0 / seg_len; s < segments && s * seg_len < k1; ++s) {
+    const int lo = std::max(0, k0 - s * seg_len), hi = std::min(seg_len, k1 - s * seg_len);
     const float* ar[R];
     for (int r = 0; r < R; ++r) ar[r] = a[r * segments + s];
     const float* bs0 = b0 + s * seg_floats;
     const float* bs1 = b1 + s * seg_floats;
-    for (int kk = 0; kk < seg_len; ++kk) {
+    for (int kk = lo; kk < hi; ++kk) {
       const __m512 v0 = _mm512_loadu_ps(bs0 + static_cast<size_t>(kk) * kPanel);
       const __m512 v1 = P == 2 ? _mm512_loadu_ps(bs1 + static_cast<size_t>(kk) * kPanel) : v0;
       for (int r = 0; r < R; ++r) {
@@ -35,6 +42,13 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
         if (P == 2) acc[r][P - 1] = _mm512_fmadd_ps(x, v1, acc[r][P - 1]);
       }
     }
+  }
+  if (!finish) {
+    for (int q = 0; q < P; ++q) {
+      const __mmask16 m = (q == P - 1) ? last_mask : __mmask16(0xFFFF);
+      for (int r = 0; r < R; ++r) _mm512_mask_storeu_ps(c[r] + col + q * kPanel, m, acc[r][q]);
+    }
+    return;
   }
   const __m512 sl = _mm512_set1_ps(slope);
   for (int q = 0; q < P; ++q) {
@@ -55,28 +69,29 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
 
 template <int P>
 void rows(int m, const float* const* a, int segments, int seg_len, const float* b0, const float* b1, float* const* c,
-          int col, bool accumulate, __mmask16 mask, const float* bias, bool leaky, float slope) {
+          int col, bool accumulate, __mmask16 mask, const float* bias, bool leaky, float slope, int k0, int k1,
+          bool finish) {
   int i = 0;
   for (; i + 6 <= m; i += 6)
     tile<6, P>(a + static_cast<size_t>(i) * segments, segments, seg_len, b0, b1, c + i, col, accumulate, mask, bias,
-               leaky, slope);
+               leaky, slope, k0, k1, finish);
   const float* const* ai = a + static_cast<size_t>(i) * segments;
   float* const* ci = c + i;
   switch (m - i) {
     case 5:
-      tile<5, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      tile<5, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope, k0, k1, finish);
       break;
     case 4:
-      tile<4, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      tile<4, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope, k0, k1, finish);
       break;
     case 3:
-      tile<3, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      tile<3, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope, k0, k1, finish);
       break;
     case 2:
-      tile<2, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      tile<2, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope, k0, k1, finish);
       break;
     case 1:
-      tile<1, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope);
+      tile<1, P>(ai, segments, seg_len, b0, b1, ci, col, accumulate, mask, bias, leaky, slope, k0, k1, finish);
       break;
     default: break;
   }
@@ -95,22 +110,30 @@ void packed_gemm_rows_avx512(int m, const float* const* a, int segments, const P
     const int mb = std::min(row_block, m - i0);
     const float* const* ai = a + static_cast<size_t>(i0) * segments;
     float* const* ci = c + i0;
-    for (int p = panel_begin; p < panel_end;) {
-      const float* b0 = b.data.data() + p * panel_floats;
-      const int left = b.n - p * kPanel;  // columns from panel p on
-      const float* bias = epilogue.bias ? epilogue.bias + p * kPanel : nullptr;
-      if (p + 1 < panel_end) {
-        const int cols1 = std::min(kPanel, left - kPanel);
-        const __mmask16 mask = static_cast<__mmask16>((1u << cols1) - 1u);
-        rows<2>(mb, ai, segments, seg_len, b0, b0 + panel_floats, ci, p * kPanel, accumulate, mask, bias,
-                epilogue.leaky_relu, epilogue.slope);
-        p += 2;
-      } else {
-        const int cols0 = std::min(kPanel, left);
-        const __mmask16 mask = static_cast<__mmask16>((1u << cols0) - 1u);
-        rows<1>(mb, ai, segments, seg_len, b0, b0, ci, p * kPanel, accumulate, mask, bias, epilogue.leaky_relu,
-                epilogue.slope);
-        p += 1;
+    // Where several tiles share a pair of panels, the pair is taken kKChunk rows of K at a
+    // time (32 KiB: it stays in L1 for all the block's tiles); partial sums wait in C, so
+    // every chain is still k = 0, 1, ..., K-1 in order. A single tile streams B once anyway.
+    const int kc = mb > 6 ? kKChunk : b.k;
+    for (int k0 = 0; k0 < b.k; k0 += kc) {
+      const int k1 = std::min(b.k, k0 + kc);
+      const bool resume = k0 > 0 || accumulate, finish = k1 == b.k;
+      for (int p = panel_begin; p < panel_end;) {
+        const float* b0 = b.data.data() + p * panel_floats;
+        const int left = b.n - p * kPanel;  // columns from panel p on
+        const float* bias = epilogue.bias ? epilogue.bias + p * kPanel : nullptr;
+        if (p + 1 < panel_end) {
+          const int cols1 = std::min(kPanel, left - kPanel);
+          const __mmask16 mask = static_cast<__mmask16>((1u << cols1) - 1u);
+          rows<2>(mb, ai, segments, seg_len, b0, b0 + panel_floats, ci, p * kPanel, resume, mask, bias,
+                  epilogue.leaky_relu, epilogue.slope, k0, k1, finish);
+          p += 2;
+        } else {
+          const int cols0 = std::min(kPanel, left);
+          const __mmask16 mask = static_cast<__mmask16>((1u << cols0) - 1u);
+          rows<1>(mb, ai, segments, seg_len, b0, b0, ci, p * kPanel, resume, mask, bias, epilogue.leaky_relu,
+                  epilogue.slope, k0, k1, finish);
+          p += 1;
+        }
       }
     }
   }
