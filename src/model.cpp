@@ -293,6 +293,9 @@ void fold_short_fc_into_fc1(Model::Impl* m) {
   // multiply-adds (0.27 G for the CMU shapes, 0.70 G for H3.6M's).
   constexpr int64_t kMaxFoldMultiplyAdds = int64_t{4} << 30;
   if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
+  // OpenBLAS's own threads, once woken, spin for a while after the call: on a small
+  // machine that would take cores from the first forecasts. The engine never needs them.
+  kernels::use_single_threaded_blas();
   const std::vector<float> a32 = kernels::unpack_b(fc.weight), b32 = kernels::unpack_b(half.weight);
   const std::vector<double> a(a32.begin(), a32.end()), b(b32.begin(), b32.end());
   std::vector<double> product(static_cast<size_t>(features * dec));

@@ -43,7 +43,8 @@ void gemm(int m, int n, int k, const float* a, const float* b, float* c, bool ac
 void gemm_f64(int m, int n, int k, const double* a, const double* b, double* c);
 
 // convmotion parallelizes over its own threads; OpenBLAS's threads would oversubscribe the
-// cores, so the first Forecaster sets OpenBLAS to one thread (process-wide, once).
+// cores, so the first model load or Forecaster sets OpenBLAS to one thread (process-wide,
+// once).
 void use_single_threaded_blas();
 
 // y[M x N] = leaky_relu(y + bias) with bias broadcast over rows; bias may be null.
