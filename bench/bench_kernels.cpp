@@ -8,10 +8,16 @@
 //   leaky_relu/<layer>/<full|row>/b<B>    the activation after that convolution
 //   gemm/<layer>/<full|row>/b<B>/t<T>     its GEMM (M = B * positions, N = out_c, K = patch)
 //   gemm/<fc>/b<B>/t<T>                   fully connected layers (M = B)
+//   engine_gemm/<layer>/<full|row>/b<B>/t<T>, engine_gemm/<fc>/b<B>/t<T>
+//                                         the same products through the engine's own kernel
+//                                         as the forecaster runs them: packed_gemm_rows
+//                                         reading patches in place (no im2col), leaky ReLU
+//                                         fused, output panels split over T engine threads
 //   sgemm_peak/<n>/t<T>                   large square GEMMs (n = 1024, 2048): the sgemm ceiling
 //   forecast/h25/b<B>/t<T>                Forecaster(model, B, T).forecast(..., 25, ...)
 //   streaming_tick/h25                    StreamingForecaster push + forecast(25)
-// <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for kernels::gemm.
+// <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for kernels::gemm and
+// the WorkerPool's for engine_gemm.
 // Every benchmark reports real time; GEMMs report FLOP/s (2 M N K per call).
 #include <benchmark/benchmark.h>
 #include <cblas.h>
@@ -24,8 +30,10 @@
 
 #include "convmotion/convmotion.hpp"
 #include "kernels/kernels.hpp"
+#include "kernels/packed_gemm.hpp"
 #include "model_impl.hpp"
 #include "testing.hpp"
+#include "thread_pool.hpp"
 
 namespace {
 
@@ -118,6 +126,51 @@ void bm_gemm(benchmark::State& state, int m, int n, int k, int threads) {
   set_flops(state, m, n, k);
 }
 
+// One conv layer (all rows, or the last output row) over `batch` channel-last input maps,
+// with the packed weights the model holds: each output position's patch is kernel_t pieces
+// of its input rows, as EncoderCache reads them (valid padding: no column padding needed).
+void bm_engine_conv(benchmark::State& state, ConvShape s, const cm::kernels::PackedMatrix* w, bool row, int batch,
+                    int threads) {
+  const size_t in_floats = static_cast<size_t>(s.in_t) * s.in_w * s.in_c;
+  const std::vector<float> in = cm::testing::random_floats(in_floats * batch, 1);
+  const int first = row ? s.out_t - 1 : 0, rows = row ? 1 : s.out_t;
+  const int m = batch * rows * s.out_w;
+  std::vector<float> out(static_cast<size_t>(m) * s.out_c);
+  std::vector<const float*> pieces;
+  std::vector<float*> c_rows;
+  const float zeros_row[1] = {0.f};
+  for (int b = 0; b < batch; ++b)
+    for (int ot = first; ot < first + rows; ++ot)
+      for (int ow = 0; ow < s.out_w; ++ow) {
+        for (int kt = 0; kt < s.kernel_t; ++kt) {
+          const int t = ot * s.stride_t - s.pad_t + kt;
+          const float* r = in.data() + b * in_floats + static_cast<size_t>(t) * s.in_w * s.in_c;
+          pieces.push_back(t < 0 || t >= s.in_t ? zeros_row : r + static_cast<size_t>(ow) * s.stride_w * s.in_c);
+        }
+        c_rows.push_back(out.data() + c_rows.size() * s.out_c);
+      }
+  cm::WorkerPool pool(threads);
+  for (auto _ : state) {
+    cm::parallel_packed_gemm_rows(&pool, m, pieces.data(), s.kernel_t, *w, c_rows.data(), false, {nullptr, true, 0.2f});
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  set_flops(state, m, s.out_c, s.patch());
+}
+
+void bm_engine_fc(benchmark::State& state, const cm::DenseLayer* fc, int m, int threads) {
+  const std::vector<float> a = cm::testing::random_floats(static_cast<size_t>(m) * fc->in, 3);
+  std::vector<float> c(static_cast<size_t>(m) * fc->out);
+  cm::WorkerPool pool(threads);
+  const cm::kernels::Epilogue bias{fc->bias.empty() ? nullptr : fc->bias.data(), false, 0.f};
+  for (auto _ : state) {
+    cm::parallel_packed_gemm(&pool, m, a.data(), fc->in, fc->weight, c.data(), fc->out, false, bias);
+    benchmark::DoNotOptimize(c.data());
+    benchmark::ClobberMemory();
+  }
+  set_flops(state, m, fc->out, fc->in);
+}
+
 std::vector<float> raw_seeds(const cm::Model& model, int batch) {
   const cm::Config& c = model.config();
   const cm::Normalizer& norm = model.impl().norm;
@@ -188,6 +241,10 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
                                    std::to_string(t);
           benchmark::RegisterBenchmark(name.c_str(), bm_gemm, rows_m, l.shape.out_c, l.shape.patch(), t)
               ->UseRealTime();
+          const cm::ConvEncoder& enc = l.name[0] == 'l' ? m.long_encoder : m.short_encoder;
+          const cm::kernels::PackedMatrix* w = &enc.conv_weight[l.name.back() - '1'];
+          benchmark::RegisterBenchmark(("engine_" + name).c_str(), bm_engine_conv, l.shape, w, row, b, t)
+              ->UseRealTime();
         }
 
   struct Fc {
@@ -207,6 +264,7 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
       for (int t : thread_counts) {
         const std::string name = std::string("gemm/") + fc.name + "/b" + std::to_string(b) + "/t" + std::to_string(t);
         benchmark::RegisterBenchmark(name.c_str(), bm_gemm, b, fc.layer->out, fc.layer->in, t)->UseRealTime();
+        benchmark::RegisterBenchmark(("engine_" + name).c_str(), bm_engine_fc, fc.layer, b, t)->UseRealTime();
       }
 
   // Two sizes: on a shared machine the shorter calls more often run undisturbed, so the

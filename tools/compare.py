@@ -367,39 +367,50 @@ def distinct_rows(out_t, cum_stride, horizon):
 
 def breakdown(micro, cfg, batch, threads, horizon):
     """Per-component time of one forecast from the kernels' shapes (ms), for the plain path
-    and for the exact incremental one."""
+    (im2col + OpenBLAS + leaky ReLU, every window from scratch) and for the exact incremental
+    one (the engine's own kernel, `engine_gemm/...`, where the benchmarks have it: patches read
+    in place, leaky ReLU fused)."""
     t = lambda name: micro[name]["ms"]  # noqa: E731
+
+    def conv(name, scope):
+        plain = sum(t(f"{k}/{name}/{scope}/b{batch}" + (f"/t{threads}" if k == "gemm" else ""))
+                    for k in ("im2col", "gemm", "leaky_relu"))
+        engine = micro.get(f"engine_gemm/{name}/{scope}/b{batch}/t{threads}")
+        return plain, engine["ms"] if engine else plain
+
+    def dense(name):
+        engine = micro.get(f"engine_gemm/{name}/b{batch}/t{threads}")
+        plain = t(f"gemm/{name}/b{batch}/t{threads}")
+        return plain, engine["ms"] if engine else plain
+
     rows = []
     short_shapes = cem_shapes(cfg, cfg.window)
     for l in range(3):
         name = f"long.conv{l + 1}"
-        ms = sum(t(f"{k}/{name}/full/b{batch}" + (f"/t{threads}" if k == "gemm" else ""))
-                 for k in ("im2col", "gemm", "leaky_relu"))
-        rows.append((f"{name} (im2col + GEMM + leaky ReLU)", "once", 1, ms, 1, ms))
+        plain, inc = conv(name, "full")
+        rows.append((f"{name} (im2col + GEMM + leaky ReLU)", "once", 1, plain, 1, inc))
     for fc in ("long.fc", "decoder.fc1_long"):
-        ms = t(f"gemm/{fc}/b{batch}/t{threads}")
-        rows.append((fc, "once", 1, ms, 1, ms))
+        plain, inc = dense(fc)
+        rows.append((fc, "once", 1, plain, 1, inc))
     cum = 1
     for l in range(3):
         cum *= cfg.stride[0]
         name = f"short.conv{l + 1}"
-        full = sum(t(f"{k}/{name}/full/b{batch}" + (f"/t{threads}" if k == "gemm" else ""))
-                   for k in ("im2col", "gemm", "leaky_relu"))
-        row = sum(t(f"{k}/{name}/row/b{batch}" + (f"/t{threads}" if k == "gemm" else ""))
-                  for k in ("im2col", "gemm", "leaky_relu"))
+        full, _ = conv(name, "full")
+        _, row = conv(name, "row")
         n_rows = distinct_rows(short_shapes[l][0], cum, horizon)
         rows.append((f"{name} (im2col + GEMM + leaky ReLU)", "per step", horizon, full, n_rows, row))
     # The engine folds short.fc and fc1's z_short half into one GEMM (Model::Impl::short_fc1)
     # when that saves work: the incremental column runs the folded one instead of the two.
     folded = f"gemm/short.fc1_folded/b{batch}/t{threads}" in micro
     for fc in ("short.fc", "decoder.fc1_short"):
-        ms = t(f"gemm/{fc}/b{batch}/t{threads}")
-        rows.append((fc, "per step", horizon, ms, 0 if folded else horizon, 0.0 if folded else ms))
+        plain, inc = dense(fc)
+        rows.append((fc, "per step", horizon, plain, 0 if folded else horizon, 0.0 if folded else inc))
     if folded:
-        ms = t(f"gemm/short.fc1_folded/b{batch}/t{threads}")
-        rows.append(("short.fc x fc1 z_short half, folded at load", "per step", 0, 0.0, horizon, ms))
-    ms = t(f"gemm/decoder.fc2/b{batch}/t{threads}")
-    rows.append(("decoder.fc2", "per step", horizon, ms, horizon, ms))
+        _, inc = dense("short.fc1_folded")
+        rows.append(("short.fc x fc1 z_short half, folded at load", "per step", 0, 0.0, horizon, inc))
+    plain, inc = dense("decoder.fc2")
+    rows.append(("decoder.fc2", "per step", horizon, plain, horizon, inc))
     return rows
 
 
@@ -651,9 +662,11 @@ def write_roofline(add, r):
     add("")
     add("From the Google Benchmark microbenchmarks in `bench/` (`convmotion_bench`, built with "
         "`-DCONVMOTION_BUILD_BENCH=ON`; a CMU-shaped model with random weights: the shapes are the engine's own, "
-        "from `Model::Impl`). GEMMs go through `kernels::gemm` (OpenBLAS `cblas_sgemm`, float32), OpenBLAS "
-        f"set to T threads. Each figure is the fastest of {s['micro_repetitions']} repetitions (wall time): "
-        "on a shared machine other work only adds time.")
+        "from `Model::Impl`). Each layer's product is timed twice: through `kernels::gemm` (OpenBLAS "
+        "`cblas_sgemm` on the unfolded patches, float32, OpenBLAS set to T threads) and through the engine's "
+        "own kernel as the forecaster runs it (`engine_gemm`: `packed_gemm_rows` reading each patch in place, "
+        "leaky ReLU fused, output panels split over T engine threads). Each figure is the fastest of "
+        f"{s['micro_repetitions']} repetitions (wall time): on a shared machine other work only adds time.")
     add("")
     add("Machine ceiling, the faster of a 1024³ and a 2048³ sgemm: " +
         ", ".join(f"{peak[t]:.0f} GFLOP/s with {t} thread{'s' if t > 1 else ''}" for t in sorted(peak)) +
@@ -665,9 +678,12 @@ def write_roofline(add, r):
         "% = of the same thread count's ceiling.")
     add("")
     threads = sorted(peak)
-    head = "| layer | batch | M x N x K | " + " | ".join(f"GFLOP/s t{t} | % peak t{t}" for t in threads) + " |"
+    engine = any(k.startswith("engine_gemm/") for k in micro)
+    kinds = [("gemm", "OpenBLAS")] + ([("engine_gemm", "engine")] if engine else [])
+    head = "| layer | batch | M x N x K | " + " | ".join(
+        f"{label} GFLOP/s t{t} | % peak" for _, label in kinds for t in threads) + " |"
     add(head)
-    add("|---|---|---|" + "---|---|" * len(threads))
+    add("|---|---|---|" + "---|---|" * len(threads) * len(kinds))
     names = [f"{e}.conv{l}/{sc}" for e in ("long", "short") for l in (1, 2, 3) for sc in ("full", "row")]
     names += ["long.fc", "short.fc", "decoder.fc1_long", "decoder.fc1_short", "short.fc1_folded", "decoder.fc2"]
     for n in names:
@@ -676,18 +692,24 @@ def write_roofline(add, r):
             first = micro.get(f"gemm/{n}/b{b}/t{threads[0]}")
             if first is None:
                 continue
-            for t in threads:
-                g = micro[f"gemm/{n}/b{b}/t{t}"]["FLOP/s"] / 1e9
-                cells.append(f"{g:.1f} | {100 * g / peak[t]:.0f} %")
+            for kind, _ in kinds:
+                for t in threads:
+                    m = micro.get(f"{kind}/{n}/b{b}/t{t}")
+                    if m is None:
+                        cells.append("- | -")
+                        continue
+                    g = m["FLOP/s"] / 1e9
+                    cells.append(f"{g:.1f} | {100 * g / peak[t]:.0f} %")
             shape = f"{int(first['M'])} x {int(first['N'])} x {int(first['K'])}"
             add(f"| {n.replace('/', ' ')} | {b} | {shape} | " + " | ".join(cells) + " |")
     add("")
     add("### Where the time of a forecast goes (1 thread)")
     add("")
     add(f"Each component's kernels timed alone at its shape, times how often a {s['horizon']}-frame forecast runs "
-        "it: the plain path encodes every short-term window from scratch; the exact incremental path computes each "
-        "distinct conv row once (counts from the stride-2 overlap of SPEC section 1; rows of one layer timed as "
-        "`row` shapes). The measured forecast is `forecast/h25/b<B>/t1` of the same benchmark run (public API, "
+        "it: the plain path (im2col + OpenBLAS + leaky ReLU) encodes every short-term window from scratch; the exact "
+        "incremental path (the engine's kernel) computes each distinct conv row once (counts from the stride-2 "
+        "overlap of SPEC section 1; rows of one layer timed as `row` shapes, though the engine batches a block of "
+        "windows into one call per layer). The measured forecast is `forecast/h25/b<B>/t1` of the same benchmark run (public API, "
         "whatever the engine does now). 'Other' = measured − modelled: normalization, window shifts, "
         "denormalization, bias adds, call overhead, and cache effects the isolated kernels do not see.")
     add("")
@@ -933,9 +955,10 @@ def main(argv=None):
                 closer = "plain" if abs(meas - plain) < abs(meas - inc) else "exact incremental"
                 notes.append(f"batch {b}: measured {meas:.3f} ms vs {plain:.3f} ms plain / {inc:.3f} ms incremental "
                              f"(closer to the {closer} path)")
-            r["breakdown_note"] = ("Reading: " + "; ".join(notes) + ". The kernels here are `kernels::gemm` "
-                                   "(OpenBLAS) at the layer shapes; an engine with its own packed kernels can "
-                                   "beat these per-shape times, which then shows as a negative 'other'.")
+            r["breakdown_note"] = ("Reading: " + "; ".join(notes) + ". A negative 'other' means the forecast "
+                                   "beats its kernels timed one row at a time: the engine encodes several "
+                                   "windows per GEMM call (a block), which streams each weight matrix once "
+                                   "per block instead of once per row.")
         else:
             log(f"{bench_bin} not built: no roofline section (configure with -DCONVMOTION_BUILD_BENCH=ON)")
 

@@ -53,6 +53,18 @@ def test_breakdown_counts_and_sums():
     assert [s[0] for s in cem_shapes(cfg, cfg.window)] == [10, 5, 2]
 
 
+def test_breakdown_times_the_incremental_path_with_the_engine_kernels_when_benchmarked():
+    cfg = Config(raw_dim=117, input_dim=70, classes=["a"] * 8)
+    micro = fake_micro(cfg, 1, 1)
+    micro["engine_gemm/short.conv2/row/b1/t1"] = {"ms": 0.25}  # in place, activation fused
+    micro["engine_gemm/decoder.fc2/b1/t1"] = {"ms": 0.125}
+    by_name = {r[0].split(" ")[0]: r for r in compare.breakdown(micro, cfg, 1, 1, 25)}
+    assert by_name["short.conv2"][3] == pytest.approx(1 + 3 + 1)  # plain: im2col + OpenBLAS + activation
+    assert by_name["short.conv2"][5] == pytest.approx(0.25)
+    assert by_name["decoder.fc2"][3] == pytest.approx(0.5) and by_name["decoder.fc2"][5] == pytest.approx(0.125)
+    assert by_name["short.conv3"][5] == pytest.approx(1 + 4 + 1)  # no engine figure: the plain kernels
+
+
 def test_bench_key_drops_google_benchmark_suffixes():
     assert compare.bench_key("sgemm_peak/1024/t1/repeats:10/real_time") == "sgemm_peak/1024/t1"
     assert compare.bench_key("gemm/short.conv2/row/b64/t2/real_time") == "gemm/short.conv2/row/b64/t2"
