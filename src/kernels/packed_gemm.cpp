@@ -81,7 +81,7 @@ void packed_gemm_rows(int m, const float* const* a, int segments, const PackedMa
 void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,
                  const Epilogue& epilogue, int panel_begin, int panel_end) {
   // Row tables on the stack, a block of rows at a time: the kernels see one layout only.
-  constexpr int kBlock = 240;  // a multiple of the kernels' six-row tiles
+  constexpr int kBlock = 240;  // a multiple of the kernels' eight-row tiles
   const float* a_rows[kBlock];
   float* c_rows[kBlock];
   for (int i0 = 0; i0 < m; i0 += kBlock) {

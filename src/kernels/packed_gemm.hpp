@@ -6,7 +6,7 @@
 // and whichever rows or panels a call covers. That makes results independent of the batch
 // size, of how work is split between threads, and of cache blocking; OpenBLAS, by contrast,
 // picks different kernels for different sizes. Small M (one forecast step) is the common
-// case here, so rows are processed in groups of up to six against two panels at a time.
+// case here, so rows are processed in groups of up to eight against two panels at a time.
 #pragma once
 
 #include <cstddef>
