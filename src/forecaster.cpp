@@ -76,7 +76,7 @@ Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int th
   const int threads_used = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
   const int lanes = lane_count(threads_used, max_batch);
   const int per_lane = (max_batch + lanes - 1) / lanes;
-  // A lane's scratch grows at most linearly with its batch (the unfold buffers are capped):
+  // A lane's scratch grows at most linearly with its batch (the GEMM row tables are capped):
   // extrapolate from 1 and 2 sequences and bound the total before allocating, rather than
   // failing deep inside with bad_alloc.
   const double one = static_cast<double>(ForecastEngine(model_->impl(), 1).bytes());
