@@ -577,13 +577,7 @@ def write_doc(path, r):
             f"{'met' if b1 <= 0.2 else 'not met'}); batch 64 ms per sequence {b64:.3f} x (target ≤ 0.5: "
             f"{'met' if b64 <= 0.5 else 'not met'}).")
         add("")
-        add("What bounds batch 1: the exact forecast still executes the multiply-adds listed under "
-            "GFLOP/s below (about 46 % of the naive count: the long-term encoder once, one new conv row "
-            "per layer per step, the fully connected layers every step). Divided by this machine's "
-            "2-thread sgemm ceiling (Roofline) that is a floor on the latency of any exact float32 "
-            "engine; a fifth of the fastest peer's latency lies below that floor unless the peers run "
-            "far from their best. Reaching it needs less arithmetic (bfloat16/AMX, not exact) rather "
-            "than faster float32 kernels.")
+        add(batch1_bound(r, b1))
         add("")
     add(f"![latency per sequence vs batch size]({os.path.basename(r['plot_path'])})")
     add("")
@@ -654,6 +648,25 @@ def write_doc(path, r):
     add("")
     with open(path, "w") as f:
         f.write("\n".join(L))
+
+
+def batch1_bound(r, ratio):
+    """What keeps batch 1 from a fifth of the fastest peer, in this run's own figures."""
+    text = ("What bounds batch 1: the exact forecast executes only the distinct conv rows (SPEC section 1), "
+            "but every one of them, the long-term encoder once and the fully connected layers every step, "
+            "in float32.")
+    macs, peak = r.get("executed_macs", {}).get(1), (r.get("peak") or {}).get(2)
+    if macs and peak:
+        best = min(r["timing"][p, 1, 2]["median"] for p in PEERS)
+        floor_ms = 2 * macs / (peak * 1e9) * 1e3
+        text += (f" That is {2 * macs / 1e9:.3f} GFLOP per forecast: at this machine's 2-thread sgemm ceiling "
+                 f"({peak:.0f} GFLOP/s, Roofline) at least {floor_ms:.2f} ms, against {0.2 * best:.2f} ms for a "
+                 f"fifth of the fastest peer's median; motionpred took "
+                 f"{r['timing']['motionpred', 1, 2]['median']:.2f} ms ({ratio:.3f} x). On top of the arithmetic, "
+                 "the fully connected layers stream their weights once per call at batch 1 (CMU shapes: long.fc 6.4 MB per "
+                 "forecast, the folded short FC 2 MB per block of 5 steps): bandwidth, not FLOP/s, bounds them.")
+    return text + (" A fifth needs less arithmetic or fewer weight bytes (bfloat16/AMX: not exact, so not the "
+                   "default) rather than faster float32 kernels.")
 
 
 def write_roofline(add, r):

@@ -143,6 +143,12 @@ def test_document_renders_every_section(tmp_path, with_micro):
     # GFLOP/s: naive 2 * 0.292 G / 1 ms for motionpred at batch 1, 1 thread; executed 2 * 0.073 G / 1 ms
     assert "| 1 | 1 | 584.0 | 292.0 | 194.7 | 146.0 | 146.0 |" in text
     assert "| 64 | 2 | 1168.0 | 584.0 | 389.3 | 292.0 | — |" in text
+    # the batch-1 floor from this run's figures: 2 x 73 M multiply-adds at the 2-thread ceiling
+    if with_micro:
+        assert "That is 0.146 GFLOP per forecast: at this machine's 2-thread sgemm ceiling (100 GFLOP/s" in text
+        assert "at least 1.46 ms, against 0.20 ms for a fifth of the fastest peer's median" in text
+    else:
+        assert "What bounds batch 1" in text and "GFLOP per forecast" not in text
 
 
 def test_plot_is_written(tmp_path):
