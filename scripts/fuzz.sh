@@ -20,8 +20,8 @@ cmake --build "$build" -j 2 --target fuzz_model fuzz_csv
 
 # Per target: the largest input tried, and the largest single allocation allowed (libFuzzer
 # counts in whole MiB). A model file of up to 1 MiB may allocate no block over 2 MiB, twice
-# its size: the loader promises never to allocate much more than the file (a Forecaster's
-# fixed 1 MiB im2col budget fits too). CSVs are capped at 64 KiB so that formatting a parsed
+# its size: the loader promises never to allocate much more than the file (the target makes
+# a Forecaster only for models whose scratch is small). CSVs are capped at 64 KiB so that formatting a parsed
 # table for the round-trip check stays under 1 MiB.
 declare -A max_len=([model]=1048576 [csv]=65536)
 declare -A malloc_mb=([model]=2 [csv]=1)

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "aligned.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
 #include "testing.hpp"
@@ -259,6 +260,17 @@ TEST(PackedGemmRows, ImplicitConvolutionEqualsIm2colGemm) {
       }
     kernels::packed_gemm_rows(s.positions(), pieces.data(), s.kernel_t, packed, c_rows.data(), false, leaky);
     EXPECT_EQ(got, want) << (same ? "same" : "valid");
+  }
+}
+
+// Threads splitting a GEMM by 16-float panels own whole cache lines only if rows start on one.
+TEST(AlignedFloats, DataStartsOnACacheLine) {
+  for (size_t n : {1, 3, 17, 1000, 123457}) {
+    AlignedFloats v(n, 1.f);
+    EXPECT_EQ(reinterpret_cast<uintptr_t>(v.data()) % 64, 0u) << n;
+    v.resize(n * 3 + 1);
+    EXPECT_EQ(reinterpret_cast<uintptr_t>(v.data()) % 64, 0u) << n;
+    EXPECT_EQ(v[n - 1], 1.f);
   }
 }
 
