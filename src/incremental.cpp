@@ -11,6 +11,8 @@ namespace {
 // weights reused, while the row tables stay small (4096 x kernel_t pointers).
 constexpr int kGemmRowsPerCall = 4096;
 constexpr int kMaxKernelT = 64;  // the loader bounds kernel extents to this
+// Bytes of new conv rows a group of sequences may write before the next layer reads them.
+constexpr size_t kSequenceGroupBytes = size_t{512} << 10;
 
 int64_t ring_index(int64_t key, int capacity) {
   const int64_t r = key % capacity;
@@ -145,7 +147,7 @@ EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, i
   const size_t windows_rows = static_cast<size_t>(max_windows) * max_batch;
   fc_table_.resize(windows_rows * enc.conv[2].out_t);
   out_table_.resize(windows_rows);
-  work_.reserve(work);
+  for (auto& w : work_) w.reserve(work);
 }
 
 void EncoderCache::forget_all() {
@@ -186,21 +188,21 @@ const float* EncoderCache::input_row(const FrameStore& frames, int layer, const 
   return row - static_cast<size_t>(s.pad_w) * s.in_c;
 }
 
-void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t* starts, int n, int batch) {
+void EncoderCache::plan_layer(int layer, const int64_t* starts, int n, int batch) {
   const kernels::ConvShape& s = enc_.conv[layer];
   const std::vector<RowPlan>& rows = plan_.layers[layer];
   const size_t rf = static_cast<size_t>(row_floats_[layer]);
-
   // Which rows of these windows are not cached yet. A key is claimed as soon as it is
   // listed, so a row shared by two windows of the block is computed once.
-  work_.clear();
+  std::vector<Work>& work = work_[layer];
+  work.clear();
   for (int i = 0; i < n; ++i)
     for (int r = 0; r < s.out_t; ++r) {
       const RowPlan& p = rows[r];
       if (!p.needed) continue;
       if (!p.interior) {
         const size_t slot = (static_cast<size_t>(i) * plan_.edge_rows[layer] + p.edge_index) * max_batch_;
-        work_.push_back({i, r, edges_[layer].data() + slot * rf});
+        work.push_back({i, r, edges_[layer].data() + slot * rf});
         continue;
       }
       const int64_t key = starts[i] + p.offset;
@@ -208,16 +210,24 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
       const int64_t idx = ring_index(key, ring.capacity);
       if (ring.key[idx] == key) continue;
       ring.key[idx] = key;
-      work_.push_back({i, r, ring.data.data() + idx * max_batch_ * rf});
+      work.push_back({i, r, ring.data.data() + idx * max_batch_ * rf});
     }
-  rows_computed_ += static_cast<int64_t>(work_.size());
-  macs_ += static_cast<int64_t>(work_.size()) * batch * s.out_w * s.patch() * s.out_c;
+  rows_computed_ += static_cast<int64_t>(work.size());
+  macs_ += static_cast<int64_t>(work.size()) * batch * s.out_w * s.patch() * s.out_c;
+}
 
+void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t* starts, int batch_begin,
+                             int batch_end) {
+  const kernels::ConvShape& s = enc_.conv[layer];
+  const std::vector<RowPlan>& rows = plan_.layers[layer];
+  const std::vector<Work>& work = work_[layer];
+  const size_t rf = static_cast<size_t>(row_floats_[layer]);
+  const int batch = batch_end - batch_begin;
   // Each output position's patch is kernel_t pieces, one per input row, read where the rows
   // are kept; results go straight into the rows' slots. In calls of at most table_rows_
   // positions, whole (row, sequence) pairs at a time.
   const size_t in_step = static_cast<size_t>(s.stride_w) * s.in_c;  // floats between positions' patches
-  const size_t total = work_.size() * batch;
+  const size_t total = work.size() * batch;
   const size_t per_call = std::max<size_t>(1, static_cast<size_t>(table_rows_) / s.out_w);
   const float* in_rows[kMaxKernelT];
   for (size_t first = 0; first < total; first += per_call) {
@@ -225,8 +235,8 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
     const float** a = a_table_.data();
     float** c = c_table_.data();
     for (size_t q = first; q < last; ++q) {
-      const Work& w = work_[q / batch];
-      const int b = static_cast<int>(q % batch);
+      const Work& w = work[q / batch];
+      const int b = batch_begin + static_cast<int>(q % batch);
       const RowPlan& p = rows[w.row];
       for (int j = 0; j < s.kernel_t; ++j) in_rows[j] = input_row(frames, layer, starts, w.window, p.inputs[j], b);
       float* dest = w.dest + b * rf + row_lead_[layer];
@@ -243,7 +253,16 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
 
 RowPieces EncoderCache::features(const FrameStore& frames, const int64_t* starts, int n, int batch) {
   observed_ = frames.observed();
-  for (int l = 0; l < 3; ++l) run_layer(frames, l, starts, n, batch);
+  for (int l = 0; l < 3; ++l) plan_layer(l, starts, n, batch);
+  // A few sequences at a time through all three layers: the rows one layer writes are still
+  // in L2 when the next reads them (a whole batch's rows would go out to L3 and back).
+  // Sequences are independent, so this changes no result.
+  size_t bytes_per_sequence = 0;
+  for (int l = 0; l < 3; ++l) bytes_per_sequence += work_[l].size() * row_floats_[l] * sizeof(float);
+  const int group = static_cast<int>(
+      std::clamp<size_t>(kSequenceGroupBytes / std::max<size_t>(1, bytes_per_sequence), 1, static_cast<size_t>(batch)));
+  for (int b0 = 0; b0 < batch; b0 += group)
+    for (int l = 0; l < 3; ++l) run_layer(frames, l, starts, b0, std::min(batch, b0 + group));
   // Flattened in (time, dim, channel) order, as the packed FC weights expect: the last
   // layer's rows side by side.
   const int rows = enc_.conv[2].out_t;

@@ -111,7 +111,10 @@ class EncoderCache {
   const float* row_of(int layer, const int64_t* starts, int window, int row, int b) const;
   // Input row t of `layer`, at its padded start (pad_w columns before its first column).
   const float* input_row(const FrameStore& frames, int layer, const int64_t* starts, int window, int t, int b) const;
-  void run_layer(const FrameStore& frames, int layer, const int64_t* starts, int n, int batch);
+  // Lists (and claims) the rows of windows [0, n) this layer lacks, into work_[layer].
+  void plan_layer(int layer, const int64_t* starts, int n, int batch);
+  // Computes the listed rows for sequences [batch_begin, batch_end).
+  void run_layer(const FrameStore& frames, int layer, const int64_t* starts, int batch_begin, int batch_end);
 
   const ConvEncoder& enc_;
   WorkerPool* team_;
@@ -122,7 +125,7 @@ class EncoderCache {
   std::array<int, 3> row_lead_{};    // floats of padding before a stored row's first column
   std::array<Ring, 3> persistent_, ephemeral_;
   std::array<AlignedFloats, 3> edges_;  // max_windows x edge_rows x max_batch x row_floats
-  std::vector<Work> work_;
+  std::array<std::vector<Work>, 3> work_;
   std::vector<float> zeros_;  // a padding input row
   int table_rows_ = 0;        // GEMM rows per call
   std::vector<const float*> a_table_, fc_table_;

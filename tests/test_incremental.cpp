@@ -150,6 +150,29 @@ TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
   EXPECT_EQ(forecaster.executed_multiply_adds(), engine.multiply_adds());
 }
 
+TEST(Incremental, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
+  // CMU-sized channels: one sequence's new long-encoder rows take ~280 KiB, so a batch is
+  // encoded one or two sequences at a time (kSequenceGroupBytes); the results must be the
+  // single-sequence ones, bit for bit.
+  testing::TempDir dir;
+  nlohmann::json config = testing::small_config(false);
+  config["raw_dim"] = 117;
+  config["input_dim"] = 70;
+  config["channels"] = {64, 128, 128};
+  const auto model = load_json_model(config, dir);
+  const int batch = 5, horizon = 12;
+  const std::vector<float> seeds = smooth_seeds(*model, batch, 21);
+  Forecaster batched(model, batch, 1);
+  const std::vector<float> all = batched.forecast(seeds, batch, horizon);
+  Forecaster single(model, 1, 1);
+  const size_t seed_floats = static_cast<size_t>(model->config().seed_length) * 117, out_floats = horizon * 117;
+  for (int b = 0; b < batch; ++b) {
+    const std::vector<float> one(seeds.begin() + b * seed_floats, seeds.begin() + (b + 1) * seed_floats);
+    const std::vector<float> got = single.forecast(one, 1, horizon);
+    EXPECT_TRUE(std::equal(got.begin(), got.end(), all.begin() + b * out_floats)) << "sequence " << b;
+  }
+}
+
 TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
   const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/valid_d45.safetensors");
   const int batch = 7;
