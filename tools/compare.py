@@ -656,17 +656,22 @@ def batch1_bound(r, ratio):
             "but every one of them, the long-term encoder once and the fully connected layers every step, "
             "in float32.")
     macs, peak = r.get("executed_macs", {}).get(1), (r.get("peak") or {}).get(2)
-    if macs and peak:
-        best = min(r["timing"][p, 1, 2]["median"] for p in PEERS)
-        floor_ms = 2 * macs / (peak * 1e9) * 1e3
-        text += (f" That is {2 * macs / 1e9:.3f} GFLOP per forecast: at this machine's 2-thread sgemm ceiling "
-                 f"({peak:.0f} GFLOP/s, Roofline) at least {floor_ms:.2f} ms, against {0.2 * best:.2f} ms for a "
-                 f"fifth of the fastest peer's median; motionpred took "
-                 f"{r['timing']['motionpred', 1, 2]['median']:.2f} ms ({ratio:.3f} x). On top of the arithmetic, "
-                 "the fully connected layers stream their weights once per call at batch 1 (CMU shapes: long.fc 6.4 MB per "
-                 "forecast, the folded short FC 2 MB per block of 5 steps): bandwidth, not FLOP/s, bounds them.")
-    return text + (" A fifth needs less arithmetic or fewer weight bytes (bfloat16/AMX: not exact, so not the "
-                   "default) rather than faster float32 kernels.")
+    if not (macs and peak):
+        return text
+    best = min(r["timing"][p, 1, 2]["median"] for p in PEERS)
+    floor_ms, target_ms = 2 * macs / (peak * 1e9) * 1e3, 0.2 * best
+    text += (f" That is {2 * macs / 1e9:.3f} GFLOP per forecast: at this machine's 2-thread sgemm ceiling "
+             f"({peak:.0f} GFLOP/s, Roofline) at least {floor_ms:.2f} ms, against {target_ms:.2f} ms for a fifth "
+             f"of the fastest peer's median; motionpred took {r['timing']['motionpred', 1, 2]['median']:.2f} ms "
+             f"({ratio:.3f} x).")
+    if floor_ms >= target_ms:
+        return text + (" A fifth lies below the arithmetic floor of any exact float32 engine here: only less "
+                       "arithmetic or fewer weight bytes (bfloat16/AMX: not exact, so not the default) reach it.")
+    return text + (" The floor leaves room, so the gap is efficiency at batch-1 shapes: the conv GEMMs of one "
+                   "step have 13-221 rows and run below the ceiling (Roofline, `engine_gemm` rows), and the "
+                   "fully connected layers stream their weights once per call (CMU shapes: long.fc 6.4 MB per "
+                   "forecast, the folded short FC 2 MB per block of 5 steps), which bandwidth, not FLOP/s, "
+                   "bounds.")
 
 
 def write_roofline(add, r):

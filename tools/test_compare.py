@@ -147,6 +147,7 @@ def test_document_renders_every_section(tmp_path, with_micro):
     if with_micro:
         assert "That is 0.146 GFLOP per forecast: at this machine's 2-thread sgemm ceiling (100 GFLOP/s" in text
         assert "at least 1.46 ms, against 0.20 ms for a fifth of the fastest peer's median" in text
+        assert "A fifth lies below the arithmetic floor" in text
     else:
         assert "What bounds batch 1" in text and "GFLOP per forecast" not in text
 
@@ -155,3 +156,15 @@ def test_plot_is_written(tmp_path):
     r = results(tmp_path, False)
     compare.write_plot(r["plot_path"], r)
     assert open(r["plot_path"], "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_batch1_bound_says_whether_a_fifth_is_below_the_arithmetic_floor():
+    def r(peak2):
+        timing = {(rt, 1, 2): {"median": ms} for rt, ms in
+                  (("motionpred", 1.5), ("pytorch", 40.0), ("onnxruntime", 9.0), ("openvino", 6.0))}
+        return {"executed_macs": {1: 125_000_000}, "peak": {1: peak2 / 2, 2: peak2}, "timing": timing}
+    slow = compare.batch1_bound(r(100.0), 0.25)  # floor 2.5 ms > a fifth of 6 ms = 1.2 ms
+    assert "at least 2.50 ms, against 1.20 ms" in slow and "below the arithmetic floor" in slow
+    fast = compare.batch1_bound(r(400.0), 0.25)  # floor 0.625 ms < 1.2 ms
+    assert "at least 0.62 ms" in fast and "The floor leaves room" in fast
+    assert compare.batch1_bound({"timing": {}}, 0.25).startswith("What bounds batch 1")
