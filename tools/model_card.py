@@ -122,7 +122,7 @@ def main():
     # EMA validations are only in the log: "val step N: EMA(d) walking_extra mean X [...]".
     ema_vals, ema_decay = {}, None
     for l in log:
-        m = re.search(r"val step (\d+): EMA\(([0-9.]+)\) walking_extra mean ([0-9.]+)", l)
+        m = re.search(r"val step (\d+): EMA\(([0-9.]+)\) walking_extra(?: \(\d+ windows\))? mean ([0-9.]+)", l)
         if m:
             ema_vals[int(m.group(1))], ema_decay = float(m.group(3)), m.group(2)
     if ema_vals:

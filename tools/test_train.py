@@ -53,3 +53,4 @@ def test_two_phases_add_each_files_odd_rows_as_a_second_sequence(tmp_path):
     np.testing.assert_allclose(two.train["walking"][0], one.stats.normalize(raw[0::2]))
     np.testing.assert_allclose(two.train["walking"][1], one.stats.normalize(raw[1::2]))
     assert train.parse(["--phases", "2"]).phases == 2 and train.parse([]).phases == 1
+    assert train.parse(["--val-windows", "64"]).val_windows == 64 and train.parse([]).val_windows == 8

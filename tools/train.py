@@ -22,10 +22,12 @@ Recipe (the original code's, for CMU):
   on fresh batches.
 
 Validation (every --val-every steps) never touches the 8 actions' test files: it runs
-the SPEC-4 protocol (8 windows per file, RandomState(1234567890) per file) on every
+the SPEC-4 protocol (8 windows per file, or --val-windows, RandomState(1234567890) per file) on every
 test/walking_extra/*.txt file (material the original code does not load), and reports
 the mean Euler error over 80..1000 ms (frames 1,3,7,9,13,24) averaged over the files.
-best.pt keeps the best such checkpoint.
+best.pt keeps the best such checkpoint. The 8-window figure swings by 0.02-0.04 between
+evaluations of a converged run (docs/TRAINING.md); --val-windows 64 makes picking the best
+checkpoint mean something, at ~8x the validation time (about 10 s on 2 cores).
 
 Fine-tuning: --init-from CKPT starts a new run (step 0 of --iters) from another run's
 model and Adam state; --anneal decays the learning rate linearly to 0 at --iters instead
@@ -170,6 +172,7 @@ def parse(argv=None):
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--log-every", type=int, default=50)
     ap.add_argument("--val-every", type=int, default=1000)
+    ap.add_argument("--val-windows", type=int, default=8, help="protocol windows per validation file")
     ap.add_argument("--ckpt-minutes", type=float, default=3.0)
     ap.add_argument("--resume", action="store_true", help="continue from <out>/latest.pt")
     ap.add_argument("--bench", type=int, default=0, help="time this many steps, write nothing, exit")
@@ -191,8 +194,9 @@ def main(argv=None):
         saved.setdefault("anneal", False)
         saved.setdefault("init_from", None)
         saved.setdefault("phases", 1)
+        saved.setdefault("val_windows", 8)  # best_val is only comparable with the same windows
         for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
-                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases"):
+                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows"):
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -369,12 +373,13 @@ def main(argv=None):
             t_win, s_win = now, step
         if step % args.val_every == 0 or step == args.iters:
             tv = time.time()
-            v, per = E.validate(model, st, val_seqs)
+            v, per = E.validate(model, st, val_seqs, windows=args.val_windows)
             history.append({"step": step, "val": v, "per_ms": per})
             improved = v < best_val
             if improved:
                 best_val = v
-            log(f"val step {step}: walking_extra mean {v:.4f} "
+            wins = "" if args.val_windows == 8 else f" ({args.val_windows} windows)"
+            log(f"val step {step}: walking_extra{wins} mean {v:.4f} "
                 f"[{' '.join(f'{x:.3f}' for x in per)}]{' (best)' if improved else ''} "
                 f"({time.time() - tv:.1f} s)")
             elapsed = elapsed0 + time.time() - t_start
@@ -382,7 +387,7 @@ def main(argv=None):
                 checkpoint(os.path.join(args.out, "best.pt"), elapsed)
             if ema is not None:
                 ema_model.load_state_dict(ema)
-                ve, pe = E.validate(ema_model, st, val_seqs)
+                ve, pe = E.validate(ema_model, st, val_seqs, windows=args.val_windows)
                 ema_history.append({"step": step, "val": ve, "per_ms": pe})
                 ema_improved = ve < best_ema
                 if ema_improved:
@@ -391,7 +396,7 @@ def main(argv=None):
                     atomic_save({"model": ema, "config": cfg.to_json(), "norm": norm, "step": step,
                                  "best_val": ve, "ema_decay": args.ema, "args": vars(args)},
                                 os.path.join(args.out, "best_ema.pt"))
-                log(f"val step {step}: EMA({args.ema}) walking_extra mean {ve:.4f} "
+                log(f"val step {step}: EMA({args.ema}) walking_extra{wins} mean {ve:.4f} "
                     f"[{' '.join(f'{x:.3f}' for x in pe)}]{' (best)' if ema_improved else ''}")
             checkpoint(latest, elapsed)
             status(elapsed, rate)
