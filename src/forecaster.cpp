@@ -30,6 +30,13 @@ namespace {
 
 int lane_count(int threads, int max_batch) { return std::max(1, std::min(threads, max_batch)); }
 
+// A lane forecasts its share of a batch this many sequences at a time: a whole forecast of
+// a few sequences keeps their conv rows and the weights in L2, where a lane's whole share
+// (32 of 64) streams them through L3 every block. Measured on the 2-core machine, batch 64:
+// 4-8 sequences a chunk ~5 % faster than 32, 1-2 slower (the weights are then streamed per
+// sequence).
+constexpr int kLaneChunk = 8;
+
 // Sequences [begin, end) of the current chunk belong to lane k.
 void lane_range(int batch, int lanes, int k, int* begin, int* end) {
   const int base = batch / lanes, extra = batch % lanes;
@@ -59,11 +66,14 @@ void Forecaster::Scratch::run_lane(void* ctx, int k) {
   if (begin == end) return;
   ForecastEngine& e = *s.lanes[k];
   const Config& c = e.model().config;
-  const float* seeds = s.seeds + static_cast<size_t>(begin) * c.seed_length * c.raw_dim;
-  if (s.classify) {
-    e.classify(seeds, end - begin, s.out + static_cast<size_t>(begin) * c.classes.size());
-  } else {
-    e.forecast(seeds, end - begin, s.horizon, s.out + static_cast<size_t>(begin) * s.horizon * c.raw_dim);
+  for (int first = begin; first < end; first += e.max_batch()) {
+    const int n = std::min(e.max_batch(), end - first);
+    const float* seeds = s.seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;
+    if (s.classify) {
+      e.classify(seeds, n, s.out + static_cast<size_t>(first) * c.classes.size());
+    } else {
+      e.forecast(seeds, n, s.horizon, s.out + static_cast<size_t>(first) * s.horizon * c.raw_dim);
+    }
   }
 }
 
@@ -75,18 +85,19 @@ Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int th
   kernels::use_single_threaded_blas();
   const int threads_used = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
   const int lanes = lane_count(threads_used, max_batch);
-  const int per_lane = (max_batch + lanes - 1) / lanes;
-  // A lane's scratch grows at most linearly with its batch (the GEMM row tables are capped):
-  // extrapolate from 1 and 2 sequences and bound the total before allocating, rather than
-  // failing deep inside with bad_alloc.
+  const int per_lane = std::min(kLaneChunk, (max_batch + lanes - 1) / lanes);
+  // A lane holds scratch for at most kLaneChunk sequences, so only the lane count (threads)
+  // can make it large. Its scratch grows at most linearly with its sequences (the GEMM row
+  // tables are capped): extrapolate from 1 and 2 and bound the total before allocating,
+  // rather than failing deep inside with bad_alloc.
   const double one = static_cast<double>(ForecastEngine(model_->impl(), 1).bytes());
   const double each = static_cast<double>(ForecastEngine(model_->impl(), 2).bytes()) - one;
   const double need = lanes * (one + (per_lane - 1) * each);
   if (need > static_cast<double>(kMaxForecasterScratchBytes))
-    throw Error("Forecaster: max_batch " + std::to_string(max_batch) + " would need " +
+    throw Error("Forecaster: " + std::to_string(lanes) + " worker lanes (max_batch " + std::to_string(max_batch) +
+                ", threads " + std::to_string(threads_used) + ") would need " +
                 std::to_string(static_cast<long long>(need / (1 << 20))) + " MiB of scratch, over the limit of " +
-                std::to_string(kMaxForecasterScratchBytes >> 30) +
-                " GiB: use a smaller max_batch (larger batches run in chunks)");
+                std::to_string(kMaxForecasterScratchBytes >> 30) + " GiB: use fewer threads");
   scratch_ = std::make_unique<Scratch>();
   Scratch& s = *scratch_;
   s.max_batch = max_batch;

@@ -153,6 +153,7 @@ class ForecastEngine {
 
   size_t bytes() const;
   int block() const { return block_; }
+  int max_batch() const { return max_batch_; }
   const Model::Impl& model() const { return m_; }
   int64_t rows_computed() const { return long_.rows_computed() + short_.rows_computed(); }
   // Multiply-adds executed since construction (conv rows actually computed, FCs, decoder).

@@ -171,17 +171,29 @@ TEST(Forecaster, RejectsANonFiniteSeedValueNamingWhereItIs) {
       << cls;
 }
 
+TEST(Forecaster, ScratchStopsGrowingPastAFewSequencesPerLane) {
+  // A lane forecasts 8 sequences at a time, so any max_batch costs what 8 per lane cost.
+  const Fixture f = load_fixture("valid_d45");
+  const size_t one = Forecaster(f.model, 1, 1).scratch_bytes(), eight = Forecaster(f.model, 8, 1).scratch_bytes();
+  EXPECT_GT(eight, one);
+  EXPECT_EQ(Forecaster(f.model, 1 << 30, 1).scratch_bytes(), eight);
+  EXPECT_EQ(Forecaster(f.model, 1 << 30, 2).scratch_bytes(), 2 * eight);
+}
+
 TEST(Forecaster, BoundsItsScratchBeforeAllocating) {
   const Fixture f = load_fixture("valid_d45");
-  const std::string msg = error_of([&] { Forecaster(f.model, 1 << 30); });
-  EXPECT_NE(msg.find("max_batch 1073741824 would need"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("over the limit of 16 GiB"), std::string::npos) << msg;
-  // The bound extrapolates linearly from one and two sequences; the unfold buffers have a
-  // cap, so what is really allocated stays at or below it.
+  // Only the number of lanes can ask for much: a million threads' worth is refused up front.
+  const std::string msg = error_of([&] { Forecaster(f.model, 1 << 30, 1 << 20); });
+  EXPECT_NE(msg.find("Forecaster: 1048576 worker lanes (max_batch 1073741824, threads 1048576) would need"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("over the limit of 16 GiB: use fewer threads"), std::string::npos) << msg;
+  // The bound extrapolates linearly from one and two sequences; the row tables have a cap,
+  // so what is really allocated stays at or below it.
   const size_t one = Forecaster(f.model, 1, 1).scratch_bytes(), two = Forecaster(f.model, 2, 1).scratch_bytes();
-  const size_t many = Forecaster(f.model, 64, 1).scratch_bytes();
-  EXPECT_LE(many, one + 63 * (two - one));
-  EXPECT_GT(many, two);
+  const size_t eight = Forecaster(f.model, 8, 1).scratch_bytes();
+  EXPECT_LE(eight, one + 7 * (two - one));
+  EXPECT_GT(eight, two);
 }
 
 }  // namespace

@@ -83,15 +83,16 @@ class CONVMOTION_API Model {
   std::unique_ptr<const Impl> impl_;
 };
 
-// Runs forecasts. All scratch memory is allocated by the constructor for up to `max_batch`
-// sequences; forecast() allocates nothing (larger batches run in chunks of max_batch).
+// Runs forecasts. All scratch memory is allocated by the constructor; forecast() allocates
+// nothing (larger batches run in chunks of max_batch, and each worker forecasts its share 8
+// sequences at a time, which keeps the working set in cache and the scratch small).
 // A batch is split over `threads` worker threads owned by this object (0: one per hardware
 // thread); with max_batch 1 they share each layer's output columns instead. Results are
 // bit-identical whatever the batch size or thread count. Not safe to call from two threads
 // at once: give each thread its own Forecaster over the shared Model.
 class CONVMOTION_API Forecaster {
  public:
-  // The constructor throws Error when max_batch sequences would need more scratch than this.
+  // The constructor throws Error when its workers would need more scratch than this.
   static constexpr size_t kMaxForecasterScratchBytes = size_t{16} << 30;
   explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1, int threads = 0);
   ~Forecaster();
