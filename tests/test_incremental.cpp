@@ -30,6 +30,14 @@ std::shared_ptr<const Model> load_json_model(const nlohmann::json& config, const
   return Model::load(path);
 }
 
+// The small test config on the CMU geometry: 117 raw dims, D = 70, valid padding.
+nlohmann::json cmu_geometry_config() {
+  nlohmann::json config = testing::small_config(false);
+  config["raw_dim"] = 117;
+  config["input_dim"] = 70;
+  return config;
+}
+
 // Seeds as smooth curves around the model's mean, so forecasts stay in a sane range.
 std::vector<float> smooth_seeds(const Model& m, int batch, uint32_t seed) {
   const Config& c = m.config();
@@ -126,9 +134,7 @@ TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
   // CMU-shaped geometry (D = 70, valid, 50/49/20) with few channels: the engine must compute
   // far fewer conv rows than encoding every window.
   testing::TempDir dir;
-  nlohmann::json config = testing::small_config(false);
-  config["raw_dim"] = 117;
-  config["input_dim"] = 70;
+  nlohmann::json config = cmu_geometry_config();
   const auto model = load_json_model(config, dir);
   ForecastEngine engine(model->impl(), 1);
   EXPECT_EQ(engine.block(), 5);  // z_short reads frames 0..15 of the 20-frame window
@@ -155,9 +161,7 @@ TEST(Incremental, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
   // encoded one or two sequences at a time (kSequenceGroupBytes); the results must be the
   // single-sequence ones, bit for bit.
   testing::TempDir dir;
-  nlohmann::json config = testing::small_config(false);
-  config["raw_dim"] = 117;
-  config["input_dim"] = 70;
+  nlohmann::json config = cmu_geometry_config();
   config["channels"] = {64, 128, 128};
   const auto model = load_json_model(config, dir);
   const int batch = 5, horizon = 12;
@@ -190,9 +194,7 @@ TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
 TEST(Incremental, SplittingGemmColumnsOverThreadsChangesNothing) {
   // Batch 1 with two threads takes the column-split path; the GEMMs must be big enough for it.
   testing::TempDir dir;
-  nlohmann::json config = testing::small_config(false);
-  config["raw_dim"] = 117;
-  config["input_dim"] = 70;
+  nlohmann::json config = cmu_geometry_config();
   config["channels"] = {16, 48, 40};
   config["hidden"] = 96;
   config["decoder_hidden"] = 80;
@@ -258,9 +260,7 @@ TEST(Streaming, EqualsFreshForecastsOverHundredsOfTicks) {
 
 TEST(Streaming, ATickComputesFewerRowsThanAFreshForecast) {
   testing::TempDir dir;
-  nlohmann::json config = testing::small_config(false);
-  config["raw_dim"] = 117;
-  config["input_dim"] = 70;
+  nlohmann::json config = cmu_geometry_config();
   const auto model = load_json_model(config, dir);
   const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
   ForecastEngine fresh(model->impl(), 1), stream(model->impl(), 1);
