@@ -101,7 +101,7 @@ namespace {
 
 struct GemmJob {
   int m;
-  const float* a;  // contiguous A and C (rows == nullptr) ...
+  const float* a;  // contiguous A and C (a_rows == nullptr) ...
   int lda;
   float* c;
   int ldc;
