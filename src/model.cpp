@@ -408,6 +408,12 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
       pack_dense(finite_f32(f, "decoder.fc2.weight"), finite_f32(f, "decoder.fc2.bias"), cfg.input_dim,
                  cfg.decoder_hidden);
   fold_short_fc_into_fc1(impl.get());
+  // One block, in the order a forecast block reads them (the unfolded pair last).
+  ConvEncoder &lo = impl->long_encoder, &sh = impl->short_encoder;
+  kernels::gather_packed({&sh.conv_weight[0], &sh.conv_weight[1], &sh.conv_weight[2], &impl->short_fc1.weight,
+                          &impl->decoder_fc2.weight, &lo.conv_weight[0], &lo.conv_weight[1], &lo.conv_weight[2],
+                          &lo.fc.weight, &impl->decoder_fc1_long.weight, &sh.fc.weight,
+                          &impl->decoder_fc1_short.weight});
 
   Normalizer& norm = impl->norm;
   norm.mean = finite_f32(f, "norm.mean");

@@ -166,6 +166,36 @@ TEST(PackedGemm, RowsDoNotDependOnHowManyRowsOrPanelsACallCovers) {
 
 // Rows given as pieces scattered in memory give the same bits as the same rows laid out
 // contiguously, on both kernels, at odd sizes, with accumulation, epilogue and panel ranges.
+// The model moves its packed weights into one huge-page block after loading: every matrix
+// keeps its values, starts on a cache line, and outlives the list it was gathered from.
+TEST(PackedGemm, GatherKeepsValuesAndOwnershipInOneAlignedBlock) {
+  const int shapes[][2] = {{14, 64}, {896, 128}, {3, 70}, {1, 1}, {0, 5}};
+  std::vector<kernels::PackedMatrix> ms;
+  std::vector<std::vector<float>> plain;
+  uint32_t seed = 90;
+  for (const auto& s : shapes) {
+    plain.push_back(testing::random_floats(static_cast<size_t>(s[0]) * s[1], ++seed));
+    ms.push_back(kernels::pack_b(plain.back().data(), s[0], s[1]));
+  }
+  std::vector<kernels::PackedMatrix*> list;
+  for (auto& m : ms) list.push_back(&m);
+  kernels::gather_packed(list);
+  const float* first = ms[0].values;
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(first) % (uintptr_t{2} << 20), 0u);  // the block's start
+  for (size_t i = 0; i < ms.size(); ++i) {
+    EXPECT_EQ(reinterpret_cast<uintptr_t>(ms[i].values) % 64, 0u) << i;
+    EXPECT_EQ(ms[i].storage.get(), ms[i].values) << i;
+    EXPECT_EQ(kernels::unpack_b(ms[i]), plain[i]) << i;
+    if (i > 0) {
+      EXPECT_GE(ms[i].values, ms[i - 1].values + ms[i - 1].size()) << i;  // no overlap
+    }
+  }
+  // A copy keeps the shared block alive after the originals are gone.
+  const kernels::PackedMatrix survivor = ms[1];
+  ms.clear();
+  EXPECT_EQ(kernels::unpack_b(survivor), plain[1]);
+}
+
 TEST(PackedGemmRows, PiecesGiveTheSameBitsAsTheConcatenatedRows) {
   const int shapes[][4] = {{1, 1, 1, 1}, {13, 128, 448, 2}, {7, 75, 111, 3}, {23, 17, 14, 2}, {5, 520, 1024, 2}};
   uint32_t seed = 90;

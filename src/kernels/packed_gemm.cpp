@@ -2,8 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <stdexcept>
 #include <string>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace convmotion::kernels {
 
@@ -15,18 +20,43 @@ PackedMatrix pack_b(const float* b, int k, int n) {
   PackedMatrix p;
   p.k = k;
   p.n = n;
-  p.data.assign(static_cast<size_t>(p.panels()) * k * kPanel, 0.f);
+  p.storage.reset(new float[p.size()]());
+  p.values = p.storage.get();
   for (int kk = 0; kk < k; ++kk)
     for (int j = 0; j < n; ++j)
-      p.data[(static_cast<size_t>(j / kPanel) * k + kk) * kPanel + j % kPanel] = b[static_cast<size_t>(kk) * n + j];
+      p.values[(static_cast<size_t>(j / kPanel) * k + kk) * kPanel + j % kPanel] = b[static_cast<size_t>(kk) * n + j];
   return p;
+}
+
+void gather_packed(const std::vector<PackedMatrix*>& matrices) {
+  constexpr size_t kHugePage = size_t{2} << 20;
+  constexpr size_t kLineFloats = 64 / sizeof(float);  // each matrix starts on a cache line
+  const auto line_up = [](size_t n) { return (n + kLineFloats - 1) / kLineFloats * kLineFloats; };
+  size_t floats = 0;
+  for (const PackedMatrix* m : matrices) floats += line_up(m->size());
+  if (floats == 0) return;
+  const size_t bytes = (floats * sizeof(float) + kHugePage - 1) / kHugePage * kHugePage;
+  float* block = static_cast<float*>(std::aligned_alloc(kHugePage, bytes));
+  if (!block) throw std::bad_alloc();
+  std::shared_ptr<float[]> owner(block, [](float* q) { std::free(q); });
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  madvise(block, bytes, MADV_HUGEPAGE);  // a hint: refused (THP off), the block stays on small pages
+#endif
+  size_t offset = 0;
+  for (PackedMatrix* m : matrices) {
+    float* dest = block + offset;
+    std::copy(m->values, m->values + m->size(), dest);
+    m->values = dest;
+    m->storage = std::shared_ptr<float[]>(owner, dest);  // shares the block's ownership
+    offset += line_up(m->size());
+  }
 }
 
 std::vector<float> unpack_b(const PackedMatrix& p) {
   std::vector<float> b(static_cast<size_t>(p.k) * p.n);
   for (int kk = 0; kk < p.k; ++kk)
     for (int j = 0; j < p.n; ++j)
-      b[static_cast<size_t>(kk) * p.n + j] = p.data[(static_cast<size_t>(j / kPanel) * p.k + kk) * kPanel + j % kPanel];
+      b[static_cast<size_t>(kk) * p.n + j] = p.values[(static_cast<size_t>(j / kPanel) * p.k + kk) * kPanel + j % kPanel];
   return b;
 }
 
@@ -34,7 +64,7 @@ void packed_gemm_rows_generic(int m, const float* const* a, int segments, const 
                               bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
   const int seg_len = b.k / segments;
   for (int p = panel_begin; p < panel_end; ++p) {
-    const float* bp = b.data.data() + static_cast<size_t>(p) * b.k * kPanel;
+    const float* bp = b.values + static_cast<size_t>(p) * b.k * kPanel;
     const int cols = std::min(kPanel, b.n - p * kPanel);
     for (int i = 0; i < m; ++i) {
       float* ci = c[i] + p * kPanel;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 namespace convmotion::kernels {
@@ -18,8 +19,10 @@ constexpr int kPanel = 16;
 
 struct PackedMatrix {
   int k = 0, n = 0;
-  std::vector<float> data;  // panels() x k x kPanel
+  float* values = nullptr;           // panels() x k x kPanel
+  std::shared_ptr<float[]> storage;  // keeps `values` alive: its own buffer or a gather_packed block
   int panels() const { return (n + kPanel - 1) / kPanel; }
+  size_t size() const { return static_cast<size_t>(panels()) * k * kPanel; }
 };
 
 // Applied to each element of C after its multiply-add chain: + bias[column], then leaky ReLU.
@@ -32,6 +35,15 @@ struct Epilogue {
 
 // b is K x N row-major.
 PackedMatrix pack_b(const float* b, int k, int n);
+
+// Moves the matrices' panels, in the order given, into one block of memory that starts on a
+// 2 MiB boundary and asks the kernel for transparent huge pages (madvise, Linux). Why: a
+// forecast streams the same few MiB of weights through each core's L2 block after block,
+// and on 4 KiB pages their physical addresses fall into the L2's sets unevenly, so some
+// sets overflow and the weights are fetched from L3 again (measured on the 2-core machine:
+// batch-1 forecasts ~8 % faster on huge pages). Values and results are unchanged; where
+// huge pages are unavailable the block is ordinary memory.
+void gather_packed(const std::vector<PackedMatrix*>& matrices);
 // The inverse: K x N row-major.
 std::vector<float> unpack_b(const PackedMatrix& p);
 

@@ -108,7 +108,7 @@ void packed_gemm_rows_avx512(int m, const float* const* a, int segments, const P
       const int k1 = std::min(b.k, k0 + kc);
       const bool resume = k0 > 0 || accumulate, finish = k1 == b.k;
       for (int p = panel_begin; p < panel_end;) {
-        const float* b0 = b.data.data() + p * panel_floats;
+        const float* b0 = b.values + p * panel_floats;
         const int left = b.n - p * kPanel;  // columns from panel p on
         const float* bias = epilogue.bias ? epilogue.bias + p * kPanel : nullptr;
         if (p + 1 < panel_end) {
