@@ -56,7 +56,8 @@ std::vector<float> unpack_b(const PackedMatrix& p) {
   std::vector<float> b(static_cast<size_t>(p.k) * p.n);
   for (int kk = 0; kk < p.k; ++kk)
     for (int j = 0; j < p.n; ++j)
-      b[static_cast<size_t>(kk) * p.n + j] = p.values[(static_cast<size_t>(j / kPanel) * p.k + kk) * kPanel + j % kPanel];
+      b[static_cast<size_t>(kk) * p.n + j] =
+          p.values[(static_cast<size_t>(j / kPanel) * p.k + kk) * kPanel + j % kPanel];
   return b;
 }
 
