@@ -1,5 +1,6 @@
 // Forecaster: splits a batch over worker threads, each running its own ForecastEngine
-// (incremental.cpp) on a contiguous slice of the sequences.
+// (incremental.cpp) on runs of consecutive sequences; a thread that finishes its share
+// early takes runs left in another's (WorkerPool).
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -23,7 +24,10 @@ struct Forecaster::Scratch {
   int batch = 0, horizon = 0;
   bool classify = false;
 
-  static void run_lane(void* ctx, int k);
+  int parts = 0;  // the batch in this many near-equal runs of sequences, dealt out to the lanes
+
+  void run(int sequences);  // the call set in the fields above, for this many sequences
+  static void run_part(void* ctx, int part, int thread);
 };
 
 namespace {
@@ -36,13 +40,6 @@ int lane_count(int threads, int max_batch) { return std::max(1, std::min(threads
 // 4-8 sequences a chunk ~5 % faster than 32, 1-2 slower (the weights are then streamed per
 // sequence).
 constexpr int kLaneChunk = 8;
-
-// Sequences [begin, end) of the current chunk belong to lane k.
-void lane_range(int batch, int lanes, int k, int* begin, int* end) {
-  const int base = batch / lanes, extra = batch % lanes;
-  *begin = k * base + std::min(k, extra);
-  *end = *begin + base + (k < extra ? 1 : 0);
-}
 
 // A NaN or Inf in a seed would run through every layer into the whole forecast; say where
 // it is instead. Checked before any work, for every value (used dims or not).
@@ -59,22 +56,29 @@ void check_seeds_finite(const char* what, const float* seeds, int batch, const C
 
 }  // namespace
 
-void Forecaster::Scratch::run_lane(void* ctx, int k) {
+void Forecaster::Scratch::run_part(void* ctx, int k, int thread) {
   auto& s = *static_cast<Forecaster::Scratch*>(ctx);
-  int begin = 0, end = 0;
-  lane_range(s.batch, static_cast<int>(s.lanes.size()), k, &begin, &end);
+  const int begin = static_cast<int>(int64_t{k} * s.batch / s.parts);
+  const int end = static_cast<int>(int64_t{k + 1} * s.batch / s.parts);
   if (begin == end) return;
-  ForecastEngine& e = *s.lanes[k];
+  ForecastEngine& e = *s.lanes[static_cast<size_t>(thread)];  // the running thread's scratch
   const Config& c = e.model().config;
-  for (int first = begin; first < end; first += e.max_batch()) {
-    const int n = std::min(e.max_batch(), end - first);
-    const float* seeds = s.seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;
-    if (s.classify) {
-      e.classify(seeds, n, s.out + static_cast<size_t>(first) * c.classes.size());
-    } else {
-      e.forecast(seeds, n, s.horizon, s.out + static_cast<size_t>(first) * s.horizon * c.raw_dim);
-    }
+  const float* seeds = s.seeds + static_cast<size_t>(begin) * c.seed_length * c.raw_dim;
+  if (s.classify) {
+    e.classify(seeds, end - begin, s.out + static_cast<size_t>(begin) * c.classes.size());
+  } else {
+    e.forecast(seeds, end - begin, s.horizon, s.out + static_cast<size_t>(begin) * s.horizon * c.raw_dim);
   }
+}
+
+void Forecaster::Scratch::run(int n) {
+  batch = n;
+  // Every lane's share gets the same number of parts, each at most a lane's max_batch.
+  const int lane_count = static_cast<int>(lanes.size());
+  const int per_lane = (n + lane_count - 1) / lane_count;
+  const int chunk = lanes.front()->max_batch();
+  parts = std::min(n, lane_count * ((per_lane + chunk - 1) / chunk));
+  pool->run(parts, run_part, this);
 }
 
 Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int threads) : model_(std::move(model)) {
@@ -141,10 +145,9 @@ void Forecaster::forecast(const float* seeds, int batch, int horizon, float* out
   for (int first = 0; first < batch; first += s.max_batch) {
     s.seeds = seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;
     s.out = out + static_cast<size_t>(first) * horizon * c.raw_dim;
-    s.batch = std::min(s.max_batch, batch - first);
     s.horizon = horizon;
     s.classify = false;
-    s.pool->run(static_cast<int>(s.lanes.size()), Scratch::run_lane, &s);
+    s.run(std::min(s.max_batch, batch - first));
   }
 }
 
@@ -170,9 +173,8 @@ void Forecaster::classify(const float* seeds, int batch, float* probabilities) {
   for (int first = 0; first < batch; first += s.max_batch) {
     s.seeds = seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;
     s.out = probabilities + static_cast<size_t>(first) * c.classes.size();
-    s.batch = std::min(s.max_batch, batch - first);
     s.classify = true;
-    s.pool->run(static_cast<int>(s.lanes.size()), Scratch::run_lane, &s);
+    s.run(std::min(s.max_batch, batch - first));
   }
 }
 

@@ -18,53 +18,71 @@ inline void relax() {
 #endif
 }
 
-constexpr uint64_t kPartBits = 12, kPartMask = (uint64_t{1} << kPartBits) - 1;
-uint64_t generation_of(uint64_t s) { return s >> (2 * kPartBits); }
-int next_of(uint64_t s) { return static_cast<int>((s >> kPartBits) & kPartMask); }
-int parts_of(uint64_t s) { return static_cast<int>(s & kPartMask); }
+// Share words: [generation : 32 | front : 16 | back : 16].
+constexpr int kMaxParts = 0xFFFF;
+uint64_t share_word(uint64_t generation, int front, int back) {
+  return (generation << 32) | (static_cast<uint64_t>(front) << 16) | static_cast<uint64_t>(back);
+}
+uint32_t generation_of(uint64_t w) { return static_cast<uint32_t>(w >> 32); }
+int front_of(uint64_t w) { return static_cast<int>((w >> 16) & 0xFFFF); }
+int back_of(uint64_t w) { return static_cast<int>(w & 0xFFFF); }
 
 }  // namespace
 
-WorkerPool::WorkerPool(int threads) {
-  for (int k = 1; k < threads; ++k) workers_.emplace_back([this] { loop(); });
+WorkerPool::WorkerPool(int threads) : shares_(std::make_unique<Share[]>(static_cast<size_t>(std::max(1, threads)))) {
+  for (int k = 1; k < threads; ++k) workers_.emplace_back([this, k] { loop(k); });
 }
 
 WorkerPool::~WorkerPool() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_.store(true);
-    state_.store((generation_of(state_.load()) + 1) << (2 * kPartBits));
+    generation_.fetch_add(1);
   }
   start_.notify_all();
   for (std::thread& t : workers_) t.join();
 }
 
-void WorkerPool::claim_parts() {
-  uint64_t s = state_.load(std::memory_order_acquire);
-  while (next_of(s) < parts_of(s)) {
-    if (!state_.compare_exchange_weak(s, s + (uint64_t{1} << kPartBits), std::memory_order_acq_rel)) continue;
-    fn_(ctx_, next_of(s));
-    finished_.fetch_add(1);  // seq_cst: pairs with caller_sleeping_ (no lost wake-up)
-    s = state_.load(std::memory_order_acquire);
+void WorkerPool::claim_parts(int slot, uint64_t generation) {
+  const uint32_t tag = static_cast<uint32_t>(generation);
+  const int threads = size();
+  for (int i = 0; i < threads; ++i) {
+    Share& share = shares_[static_cast<size_t>((slot + i) % threads)];
+    const bool own = i == 0;
+    uint64_t w = share.word.load(std::memory_order_acquire);
+    while (generation_of(w) == tag && front_of(w) < back_of(w)) {
+      const int front = front_of(w), back = back_of(w);
+      const uint64_t rest = own ? share_word(generation, front + 1, back) : share_word(generation, front, back - 1);
+      if (!share.word.compare_exchange_weak(w, rest, std::memory_order_acq_rel)) continue;  // w reloaded
+      fn_(ctx_, own ? front : back - 1, slot);
+      finished_.fetch_add(1);  // seq_cst: pairs with caller_sleeping_ (no lost wake-up)
+      w = share.word.load(std::memory_order_acquire);
+    }
+    if (generation_of(w) != tag) return;  // this run is over and another has begun
   }
 }
 
-void WorkerPool::run(int n, void (*fn)(void*, int), void* ctx) {
-  if (n <= 1 || workers_.empty() || n > static_cast<int>(kPartMask)) {
-    for (int k = 0; k < n; ++k) fn(ctx, k);
+void WorkerPool::run(int n, PartFn fn, void* ctx) {
+  if (n <= 1 || workers_.empty() || n > kMaxParts) {
+    for (int k = 0; k < n; ++k) fn(ctx, k, 0);
     return;
   }
   // The previous run has finished every part, so nobody reads these fields any more.
   fn_ = fn;
   ctx_ = ctx;
   finished_.store(0);
-  const uint64_t generation = generation_of(state_.load()) + 1;
-  state_.store((generation << (2 * kPartBits)) | static_cast<uint64_t>(n));  // seq_cst publish
+  const uint64_t generation = generation_.load() + 1;
+  const int threads = size();
+  for (int t = 0; t < threads; ++t)
+    shares_[static_cast<size_t>(t)].word.store(share_word(generation, static_cast<int>(int64_t{t} * n / threads),
+                                                          static_cast<int>(int64_t{t + 1} * n / threads)),
+                                               std::memory_order_release);
+  generation_.store(generation);  // seq_cst publish: the shares above are visible to whoever sees it
   if (sleeping_workers_.load() > 0) {
     std::lock_guard<std::mutex> lock(mu_);
     start_.notify_all();
   }
-  claim_parts();
+  claim_parts(0, generation);
   // Only parts a worker claimed and is still running remain.
   for (int i = 0; i < kSpins && finished_.load(std::memory_order_acquire) < n; ++i) relax();
   if (finished_.load(std::memory_order_acquire) < n) {
@@ -75,20 +93,20 @@ void WorkerPool::run(int n, void (*fn)(void*, int), void* ctx) {
   }
 }
 
-void WorkerPool::loop() {
+void WorkerPool::loop(int slot) {
   uint64_t seen = 0;  // the generation last worked on; 0 is the one before any run()
   while (true) {
-    for (int i = 0; i < kSpins && generation_of(state_.load(std::memory_order_acquire)) == seen; ++i) relax();
-    if (generation_of(state_.load(std::memory_order_acquire)) == seen) {
+    for (int i = 0; i < kSpins && generation_.load(std::memory_order_acquire) == seen; ++i) relax();
+    if (generation_.load(std::memory_order_acquire) == seen) {
       std::unique_lock<std::mutex> lock(mu_);
       sleeping_workers_.fetch_add(1);
-      start_.wait(lock, [&] { return generation_of(state_.load()) != seen; });
+      start_.wait(lock, [&] { return generation_.load() != seen; });
       sleeping_workers_.fetch_sub(1);
     }
     if (stop_.load()) return;
-    seen = generation_of(state_.load(std::memory_order_acquire));
+    seen = generation_.load(std::memory_order_acquire);
     const int before = finished_.load();
-    claim_parts();
+    claim_parts(slot, seen);
     // The caller may be asleep waiting for a part this worker finished.
     if (finished_.load() != before && caller_sleeping_.load()) {
       std::lock_guard<std::mutex> lock(mu_);
@@ -98,6 +116,14 @@ void WorkerPool::loop() {
 }
 
 namespace {
+
+// A GEMM split into parts of one panel pair (two panels: the kernel's tile width) by a
+// chunk of rows, numbered pair-major, so each thread's share is a run of whole pairs: its
+// slice of the weights.
+struct GemmSplit {
+  int pairs = 1, chunks = 1, chunk_rows = 0;
+  int parts() const { return pairs * chunks; }
+};
 
 struct GemmJob {
   int m;
@@ -111,50 +137,66 @@ struct GemmJob {
   const kernels::PackedMatrix* b;
   bool accumulate;
   const kernels::Epilogue* epilogue;
-  int parts;
+  GemmSplit split;
 };
 
-void run_gemm_part(void* ctx, int k) {
+void run_gemm_part(void* ctx, int k, int /*thread*/) {
   const GemmJob& j = *static_cast<const GemmJob*>(ctx);
-  const int panels = j.b->panels();
-  const int begin = panels * k / j.parts, end = panels * (k + 1) / j.parts;
+  const int pair = k / j.split.chunks, chunk = k % j.split.chunks;
+  const int begin = 2 * pair, end = std::min(j.b->panels(), begin + 2);
+  const int r0 = chunk * j.split.chunk_rows, rows = std::min(j.m - r0, j.split.chunk_rows);
   if (j.a_rows) {
-    kernels::packed_gemm_rows(j.m, j.a_rows, j.segments, *j.b, j.c_rows, j.accumulate, *j.epilogue, begin, end);
+    kernels::packed_gemm_rows(rows, j.a_rows + static_cast<size_t>(r0) * j.segments, j.segments, *j.b, j.c_rows + r0,
+                              j.accumulate, *j.epilogue, begin, end);
   } else {
-    kernels::packed_gemm(j.m, j.a, j.lda, *j.b, j.c, j.ldc, j.accumulate, *j.epilogue, begin, end);
+    kernels::packed_gemm(rows, j.a + static_cast<size_t>(r0) * j.lda, j.lda, *j.b,
+                         j.c + static_cast<size_t>(r0) * j.ldc, j.ldc, j.accumulate, *j.epilogue, begin, end);
   }
 }
 
-// Below ~64k multiply-adds a fork-join costs more than it saves.
-int gemm_parts(const WorkerPool* pool, int m, const kernels::PackedMatrix& b) {
+// About this many parts per thread: enough that a faster thread can take over a slower
+// one's tail, few enough that claiming them costs little.
+constexpr int kPartsPerThread = 6;
+constexpr int kTileRows = 8;  // the kernel's row tile: chunks are whole tiles
+
+// Below ~64k multiply-adds a fork-join costs more than it saves: one part.
+GemmSplit gemm_split(const WorkerPool* pool, int m, const kernels::PackedMatrix& b) {
+  GemmSplit s;
+  s.chunk_rows = m;
   const int64_t work = static_cast<int64_t>(m) * b.n * b.k;
-  const int parts = pool ? std::min(pool->size(), b.panels()) : 1;
-  return (parts < 2 || work < (int64_t{1} << 16)) ? 1 : parts;
+  if (!pool || pool->size() < 2 || work < (int64_t{1} << 16)) return s;
+  s.pairs = (b.panels() + 1) / 2;
+  const int tiles = (m + kTileRows - 1) / kTileRows;
+  const int wanted = (kPartsPerThread * pool->size() + s.pairs - 1) / s.pairs;
+  const int chunks = std::clamp(wanted, 1, tiles);
+  s.chunk_rows = (tiles + chunks - 1) / chunks * kTileRows;
+  s.chunks = (m + s.chunk_rows - 1) / s.chunk_rows;
+  return s;
 }
 
 }  // namespace
 
 void parallel_packed_gemm(WorkerPool* pool, int m, const float* a, int lda, const kernels::PackedMatrix& b, float* c,
                           int ldc, bool accumulate, const kernels::Epilogue& epilogue) {
-  const int parts = gemm_parts(pool, m, b);
-  if (parts == 1) {
+  const GemmSplit split = gemm_split(pool, m, b);
+  if (split.parts() < 2) {
     kernels::packed_gemm(m, a, lda, b, c, ldc, accumulate, epilogue);
     return;
   }
-  GemmJob job{m, a, lda, c, ldc, nullptr, 0, nullptr, &b, accumulate, &epilogue, parts};
-  pool->run(parts, run_gemm_part, &job);
+  GemmJob job{m, a, lda, c, ldc, nullptr, 0, nullptr, &b, accumulate, &epilogue, split};
+  pool->run(split.parts(), run_gemm_part, &job);
 }
 
 void parallel_packed_gemm_rows(WorkerPool* pool, int m, const float* const* a, int segments,
                                const kernels::PackedMatrix& b, float* const* c, bool accumulate,
                                const kernels::Epilogue& epilogue) {
-  const int parts = gemm_parts(pool, m, b);
-  if (parts == 1) {
+  const GemmSplit split = gemm_split(pool, m, b);
+  if (split.parts() < 2) {
     kernels::packed_gemm_rows(m, a, segments, b, c, accumulate, epilogue);
     return;
   }
-  GemmJob job{m, nullptr, 0, nullptr, 0, a, segments, c, &b, accumulate, &epilogue, parts};
-  pool->run(parts, run_gemm_part, &job);
+  GemmJob job{m, nullptr, 0, nullptr, 0, a, segments, c, &b, accumulate, &epilogue, split};
+  pool->run(split.parts(), run_gemm_part, &job);
 }
 
 }  // namespace convmotion

@@ -3,14 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include "convmotion/convmotion.hpp"
 #include "incremental.hpp"
-#include "thread_pool.hpp"
 #include "safetensors.hpp"
 #include "testing.hpp"
+#include "thread_pool.hpp"
 
 namespace convmotion {
 namespace {
@@ -218,9 +219,48 @@ TEST(WorkerPool, RunsEveryPartOnceEvenRightAfterStarting) {
       struct Ctx {
         std::atomic<int>* hits;
       } ctx{hits};
-      pool.run(n, [](void* c, int k) { static_cast<Ctx*>(c)->hits[k].fetch_add(1); }, &ctx);
+      pool.run(
+          n, [](void* c, int k, int /*thread*/) { static_cast<Ctx*>(c)->hits[k].fetch_add(1); }, &ctx);
       for (int k = 0; k < 4; ++k) ASSERT_EQ(hits[k].load(), k < n ? 1 : 0) << "round " << round << " n " << n;
     }
+  }
+}
+
+// A thread stuck in one part must not hold up the rest of its share: the other threads take
+// it over from the far end. Part 0 (the caller's first) waits for every other part, which
+// only finishes if the worker also runs parts 1-3 of the caller's share.
+TEST(WorkerPool, OthersTakeOverTheShareOfAThreadThatIsStuck) {
+  WorkerPool pool(2);
+  constexpr int n = 8;
+  struct Ctx {
+    std::atomic<int> hits[n] = {};
+    std::atomic<int> others_done{0};
+    std::atomic<int> thread_of[n] = {};
+    bool timed_out = false;
+  } ctx;
+  pool.run(
+      n,
+      [](void* c, int k, int thread) {
+        auto& x = *static_cast<Ctx*>(c);
+        x.thread_of[k].store(thread);
+        if (k == 0) {
+          const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+          while (x.others_done.load() < n - 1)
+            if (std::chrono::steady_clock::now() > deadline) {
+              x.timed_out = true;
+              break;
+            }
+        } else {
+          x.others_done.fetch_add(1);
+        }
+        x.hits[k].fetch_add(1);
+      },
+      &ctx);
+  EXPECT_FALSE(ctx.timed_out);
+  for (int k = 0; k < n; ++k) EXPECT_EQ(ctx.hits[k].load(), 1) << k;
+  // The caller normally starts on its own share's front; then the worker did all the rest.
+  if (ctx.thread_of[0].load() == 0) {
+    for (int k = 1; k < n; ++k) EXPECT_EQ(ctx.thread_of[k].load(), 1) << k;
   }
 }
 
