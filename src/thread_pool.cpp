@@ -117,12 +117,12 @@ void WorkerPool::loop(int slot) {
 
 namespace {
 
-// A GEMM split into parts of one panel pair (two panels: the kernel's tile width) by a
-// chunk of rows, numbered pair-major, so each thread's share is a run of whole pairs: its
+// A GEMM split into parts of one tile width of panels (kernels::panels_per_tile) by a chunk
+// of rows, numbered panel-major, so each thread's share is a run of whole panel groups: its
 // slice of the weights.
 struct GemmSplit {
-  int pairs = 1, chunks = 1, chunk_rows = 0;
-  int parts() const { return pairs * chunks; }
+  int width = 2, groups = 1, chunks = 1;  // chunk c: rows [c m / chunks, (c + 1) m / chunks)
+  int parts() const { return groups * chunks; }
 };
 
 struct GemmJob {
@@ -142,9 +142,10 @@ struct GemmJob {
 
 void run_gemm_part(void* ctx, int k, int /*thread*/) {
   const GemmJob& j = *static_cast<const GemmJob*>(ctx);
-  const int pair = k / j.split.chunks, chunk = k % j.split.chunks;
-  const int begin = 2 * pair, end = std::min(j.b->panels(), begin + 2);
-  const int r0 = chunk * j.split.chunk_rows, rows = std::min(j.m - r0, j.split.chunk_rows);
+  const int group = k / j.split.chunks, chunk = k % j.split.chunks;
+  const int begin = group * j.split.width, end = std::min(j.b->panels(), begin + j.split.width);
+  const int r0 = static_cast<int>(int64_t{chunk} * j.m / j.split.chunks);
+  const int rows = static_cast<int>(int64_t{chunk + 1} * j.m / j.split.chunks) - r0;
   if (j.a_rows) {
     kernels::packed_gemm_rows(rows, j.a_rows + static_cast<size_t>(r0) * j.segments, j.segments, *j.b, j.c_rows + r0,
                               j.accumulate, *j.epilogue, begin, end);
@@ -157,20 +158,18 @@ void run_gemm_part(void* ctx, int k, int /*thread*/) {
 // About this many parts per thread: enough that a faster thread can take over a slower
 // one's tail, few enough that claiming them costs little.
 constexpr int kPartsPerThread = 6;
-constexpr int kTileRows = 8;  // the kernel's row tile: chunks are whole tiles
+constexpr int kTileRows = 8;  // the kernel's full row tile
 
 // Below ~64k multiply-adds a fork-join costs more than it saves: one part.
 GemmSplit gemm_split(const WorkerPool* pool, int m, const kernels::PackedMatrix& b) {
   GemmSplit s;
-  s.chunk_rows = m;
   const int64_t work = static_cast<int64_t>(m) * b.n * b.k;
   if (!pool || pool->size() < 2 || work < (int64_t{1} << 16)) return s;
-  s.pairs = (b.panels() + 1) / 2;
-  const int tiles = (m + kTileRows - 1) / kTileRows;
-  const int wanted = (kPartsPerThread * pool->size() + s.pairs - 1) / s.pairs;
-  const int chunks = std::clamp(wanted, 1, tiles);
-  s.chunk_rows = (tiles + chunks - 1) / chunks * kTileRows;
-  s.chunks = (m + s.chunk_rows - 1) / s.chunk_rows;
+  // Chunks of at least a full tile, so that no part is left with a latency-bound sliver.
+  s.width = kernels::panels_per_tile(m);  // chunks split rows only where m >= 16
+  s.groups = (b.panels() + s.width - 1) / s.width;
+  const int wanted = (kPartsPerThread * pool->size() + s.groups - 1) / s.groups;
+  s.chunks = std::clamp(wanted, 1, std::max(1, m / kTileRows));
   return s;
 }
 

@@ -104,8 +104,12 @@ TEST(Convolution, Im2colOfARowRangeEqualsThoseRowsOfTheWhole) {
 
 // The engine's packed GEMM against cblas_sgemm at odd sizes, with and without accumulation.
 TEST(PackedGemm, MatchesCblasAtOddSizes) {
-  const int shapes[][3] = {{1, 1, 1}, {1, 512, 1024}, {5, 70, 512}, {7, 17, 3}, {13, 128, 896},
-                           {6, 33, 14}, {65, 128, 896}, {37, 520, 301}, {4, 16, 1792}, {100, 31, 64}};
+  // Row counts cover every tile height and the merged remainders (9-11, 17, 49 rows), one to
+  // three rows the wide tiles (8 and 4 panels, with narrower tails at 33, 70 and 150 columns).
+  const int shapes[][3] = {{1, 1, 1},     {1, 512, 1024}, {5, 70, 512},   {7, 17, 3},    {13, 128, 896},
+                           {6, 33, 14},   {65, 128, 896}, {37, 520, 301}, {4, 16, 1792}, {100, 31, 64},
+                           {1, 520, 300}, {2, 150, 77},   {3, 140, 33},   {9, 40, 20},   {10, 64, 9},
+                           {11, 33, 15},  {17, 128, 50},  {49, 96, 40},   {1, 33, 600},  {3, 257, 19}};
   uint32_t seed = 40;
   for (const auto& shape : shapes) {
     const int m = shape[0], n = shape[1], k = shape[2];

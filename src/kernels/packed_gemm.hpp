@@ -33,6 +33,11 @@ struct Epilogue {
   float slope = 0.f;
 };
 
+// Panels the vector kernel's tiles span for a call of `rows` rows (1, 2 or 3 rows take 8, 4
+// and 4 panels at a time so that each tile still runs 8 independent chains; more take 2).
+// Threads splitting a GEMM's panels split it in groups of this many.
+constexpr int panels_per_tile(int rows) { return rows <= 1 ? 8 : rows <= 3 ? 4 : 2; }
+
 // b is K x N row-major.
 PackedMatrix pack_b(const float* b, int k, int n);
 

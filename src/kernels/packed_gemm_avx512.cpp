@@ -11,16 +11,18 @@ namespace {
 
 // Eight rows x two panels: 16 accumulators + 2 panel loads + 1 broadcast of the 32
 // registers, 16 multiply-adds per 10 loads (measured 3-4 % above six rows, twelve spill).
+// Fewer rows take more panels, so that a tile still has at least 8 independent chains to
+// cover the multiply-add latency: one row (a GEMV) runs 8 panels, two or three run 4.
 constexpr int kTileRows = 8;
 constexpr int kKChunk = 256;
 
-// R rows x P panels (P = 1 or 2) of C, columns [col, col + 16 P): multiply-adds
-// k0 <= k < k1 of each element's chain, resumed from C unless the chain starts here without
-// `accumulate`. The chunk that finishes the chain applies the epilogue; others store the
-// partial sums. `last_mask` selects the valid columns of the last panel; a holds R x
-// segments piece pointers, c R row pointers.
+// R rows x P panels of C, columns [col, col + 16 P): multiply-adds k0 <= k < k1 of each
+// element's chain, resumed from C unless the chain starts here without `accumulate`. The
+// chunk that finishes the chain applies the epilogue; others store the partial sums.
+// `last_mask` selects the valid columns of the last panel; a holds R x segments piece
+// pointers, c R row pointers, b the first panel (the others follow panel_floats apart).
 template <int R, int P>
-inline void tile(const float* const* a, int segments, int seg_len, const float* b0, const float* b1, float* const* c,
+inline void tile(const float* const* a, int segments, int seg_len, const float* b, size_t panel_floats, float* const* c,
                  int col, bool accumulate, __mmask16 last_mask, const float* bias, bool leaky, float slope, int k0,
                  int k1, bool finish) {
   __m512 acc[R][P];
@@ -34,15 +36,13 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
     const int lo = std::max(0, k0 - s * seg_len), hi = std::min(seg_len, k1 - s * seg_len);
     const float* ar[R];
     for (int r = 0; r < R; ++r) ar[r] = a[r * segments + s];
-    const float* bs0 = b0 + s * seg_floats;
-    const float* bs1 = b1 + s * seg_floats;
+    const float* bs = b + s * seg_floats;
     for (int kk = lo; kk < hi; ++kk) {
-      const __m512 v0 = _mm512_loadu_ps(bs0 + static_cast<size_t>(kk) * kPanel);
-      const __m512 v1 = P == 2 ? _mm512_loadu_ps(bs1 + static_cast<size_t>(kk) * kPanel) : v0;
+      __m512 v[P];
+      for (int q = 0; q < P; ++q) v[q] = _mm512_loadu_ps(bs + q * panel_floats + static_cast<size_t>(kk) * kPanel);
       for (int r = 0; r < R; ++r) {
         const __m512 x = _mm512_set1_ps(ar[r][kk]);
-        acc[r][0] = _mm512_fmadd_ps(x, v0, acc[r][0]);
-        if (P == 2) acc[r][P - 1] = _mm512_fmadd_ps(x, v1, acc[r][P - 1]);
+        for (int q = 0; q < P; ++q) acc[r][q] = _mm512_fmadd_ps(x, v[q], acc[r][q]);
       }
     }
   }
@@ -70,19 +70,58 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
   }
 }
 
-// Rows in tiles of kTileRows; the remainder with a tile of its own height.
-template <int P, int R = kTileRows>
-void rows(int m, const float* const* a, int segments, int seg_len, const float* b0, const float* b1, float* const* c,
-          int col, bool accumulate, __mmask16 mask, const float* bias, bool leaky, float slope, int k0, int k1,
-          bool finish) {
-  int i = 0;
-  for (; i + R <= m; i += R)
-    tile<R, P>(a + static_cast<size_t>(i) * segments, segments, seg_len, b0, b1, c + i, col, accumulate, mask, bias,
-               leaky, slope, k0, k1, finish);
-  if constexpr (R > 1) {
-    if (i < m)
-      rows<P, R - 1>(m - i, a + static_cast<size_t>(i) * segments, segments, seg_len, b0, b1, c + i, col, accumulate,
-                     mask, bias, leaky, slope, k0, k1, finish);
+struct TileArgs {
+  int segments, seg_len;
+  const float* b;
+  size_t panel_floats;
+  int col;
+  bool accumulate;
+  __mmask16 mask;
+  const float* bias;
+  bool leaky;
+  float slope;
+  int k0, k1;
+  bool finish;
+};
+
+template <int R, int P>
+void run_tile(const float* const* a, float* const* c, const TileArgs& t) {
+  tile<R, P>(a, t.segments, t.seg_len, t.b, t.panel_floats, c, t.col, t.accumulate, t.mask, t.bias, t.leaky, t.slope,
+             t.k0, t.k1, t.finish);
+}
+
+// A tile of r <= MaxR rows (MaxR * P accumulators fit the 32 registers).
+template <int P, int MaxR>
+void tile_of(int r, const float* const* a, float* const* c, const TileArgs& t) {
+  if constexpr (MaxR > 1) {
+    if (r < MaxR) return tile_of<P, MaxR - 1>(r, a, c, t);
+  }
+  run_tile<MaxR, P>(a, c, t);
+}
+
+// Rows in tiles of kTileRows. A remainder of 1-3 rows would make a latency-bound tile of 2-6
+// chains: it is merged with the last full tile into two tiles of 4-6 rows instead. Wide
+// tiles (P > 2, for calls of 1-3 rows) take at most 8 / P + 1 rows.
+template <int P>
+void rows(int m, const float* const* a, float* const* c, const TileArgs& t) {
+  if constexpr (P > 2) {
+    constexpr int kRows = P == 4 ? 3 : 1;
+    for (int i = 0; i < m; i += kRows)
+      tile_of<P, kRows>(std::min(kRows, m - i), a + static_cast<size_t>(i) * t.segments, c + i, t);
+  } else {
+    const int rest = m % kTileRows;
+    const int full = (m > kTileRows && rest > 0 && rest < 4) ? m / kTileRows - 1 : m / kTileRows;
+    int i = 0;
+    for (; i < full * kTileRows; i += kTileRows)
+      run_tile<kTileRows, P>(a + static_cast<size_t>(i) * t.segments, c + i, t);
+    int left = m - i;
+    if (left > kTileRows) {
+      const int first = (left + 1) / 2;
+      tile_of<P, kTileRows>(first, a + static_cast<size_t>(i) * t.segments, c + i, t);
+      i += first;
+      left -= first;
+    }
+    if (left > 0) tile_of<P, kTileRows>(left, a + static_cast<size_t>(i) * t.segments, c + i, t);
   }
 }
 
@@ -92,38 +131,54 @@ void packed_gemm_rows_avx512(int m, const float* const* a, int segments, const P
                              bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
   const size_t panel_floats = static_cast<size_t>(b.k) * kPanel;
   const int seg_len = b.k / segments;
-  // Rows in blocks of about 256 KiB of A (L2), panels in pairs: a pair of B panels is
-  // reused by every tile of the block, and the tile's rows stay in L1.
+  // Rows in blocks of about 256 KiB of A (L2), panels a tile's width at a time: the tile's
+  // panels are reused by every tile of the block, and the tile's rows stay in L1.
   const int row_block =
       std::max(kTileRows, static_cast<int>((size_t{1} << 16) / std::max(1, b.k)) / kTileRows * kTileRows);
   for (int i0 = 0; i0 < m; i0 += row_block) {
     const int mb = std::min(row_block, m - i0);
     const float* const* ai = a + static_cast<size_t>(i0) * segments;
     float* const* ci = c + i0;
-    // Where several tiles share a pair of panels, the pair is taken kKChunk rows of K at a
-    // time (32 KiB: it stays in L1 for all the block's tiles); partial sums wait in C, so
-    // every chain is still k = 0, 1, ..., K-1 in order. A single tile streams B once anyway.
+    const int width = panels_per_tile(mb);
+    // Where several tiles share their panels, the panels are taken kKChunk rows of K at a
+    // time (32 KiB for a pair: it stays in L1 for all the block's tiles); partial sums wait
+    // in C, so every chain is still k = 0, 1, ..., K-1 in order. A single tile streams B
+    // once anyway.
     const int kc = mb > kTileRows ? kKChunk : b.k;
     for (int k0 = 0; k0 < b.k; k0 += kc) {
       const int k1 = std::min(b.k, k0 + kc);
       const bool resume = k0 > 0 || accumulate, finish = k1 == b.k;
       for (int p = panel_begin; p < panel_end;) {
-        const float* b0 = b.values + p * panel_floats;
-        const int left = b.n - p * kPanel;  // columns from panel p on
-        const float* bias = epilogue.bias ? epilogue.bias + p * kPanel : nullptr;
-        if (p + 1 < panel_end) {
-          const int cols1 = std::min(kPanel, left - kPanel);
-          const __mmask16 mask = static_cast<__mmask16>((1u << cols1) - 1u);
-          rows<2>(mb, ai, segments, seg_len, b0, b0 + panel_floats, ci, p * kPanel, resume, mask, bias,
-                  epilogue.leaky_relu, epilogue.slope, k0, k1, finish);
-          p += 2;
-        } else {
-          const int cols0 = std::min(kPanel, left);
-          const __mmask16 mask = static_cast<__mmask16>((1u << cols0) - 1u);
-          rows<1>(mb, ai, segments, seg_len, b0, b0, ci, p * kPanel, resume, mask, bias, epilogue.leaky_relu,
-                  epilogue.slope, k0, k1, finish);
-          p += 1;
+        int P = width;
+        while (P > panel_end - p) P /= 2;
+        const int last_cols = std::min(kPanel, b.n - (p + P - 1) * kPanel);  // valid columns of the last panel
+        TileArgs t{segments,
+                   seg_len,
+                   b.values + p * panel_floats,
+                   panel_floats,
+                   p * kPanel,
+                   resume,
+                   static_cast<__mmask16>((1u << last_cols) - 1u),
+                   epilogue.bias ? epilogue.bias + p * kPanel : nullptr,
+                   epilogue.leaky_relu,
+                   epilogue.slope,
+                   k0,
+                   k1,
+                   finish};
+        switch (P) {
+          case 8:
+            rows<8>(mb, ai, ci, t);
+            break;
+          case 4:
+            rows<4>(mb, ai, ci, t);
+            break;
+          case 2:
+            rows<2>(mb, ai, ci, t);
+            break;
+          default:
+            rows<1>(mb, ai, ci, t);
         }
+        p += P;
       }
     }
   }
