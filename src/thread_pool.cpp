@@ -121,7 +121,8 @@ namespace {
 // of rows, numbered panel-major, so each thread's share is a run of whole panel groups: its
 // slice of the weights.
 struct GemmSplit {
-  int width = 2, groups = 1, chunks = 1;  // chunk c: rows [c m / chunks, (c + 1) m / chunks)
+  int width = 2, groups = 1, chunks = 1;
+  int chunk_rows = 0;  // whole tiles; the last chunk takes the rest of the rows
   int parts() const { return groups * chunks; }
 };
 
@@ -144,8 +145,8 @@ void run_gemm_part(void* ctx, int k, int /*thread*/) {
   const GemmJob& j = *static_cast<const GemmJob*>(ctx);
   const int group = k / j.split.chunks, chunk = k % j.split.chunks;
   const int begin = group * j.split.width, end = std::min(j.b->panels(), begin + j.split.width);
-  const int r0 = static_cast<int>(int64_t{chunk} * j.m / j.split.chunks);
-  const int rows = static_cast<int>(int64_t{chunk + 1} * j.m / j.split.chunks) - r0;
+  const int r0 = chunk * j.split.chunk_rows;
+  const int rows = chunk + 1 == j.split.chunks ? j.m - r0 : j.split.chunk_rows;
   if (j.a_rows) {
     kernels::packed_gemm_rows(rows, j.a_rows + static_cast<size_t>(r0) * j.segments, j.segments, *j.b, j.c_rows + r0,
                               j.accumulate, *j.epilogue, begin, end);
@@ -165,11 +166,16 @@ GemmSplit gemm_split(const WorkerPool* pool, int m, const kernels::PackedMatrix&
   GemmSplit s;
   const int64_t work = static_cast<int64_t>(m) * b.n * b.k;
   if (!pool || pool->size() < 2 || work < (int64_t{1} << 16)) return s;
-  // Chunks of at least a full tile, so that no part is left with a latency-bound sliver.
-  s.width = kernels::panels_per_tile(m);  // chunks split rows only where m >= 16
+  s.width = kernels::panels_per_tile(m);  // rows are split only where m > 8, so all chunks share it
   s.groups = (b.panels() + s.width - 1) / s.width;
-  const int wanted = (kPartsPerThread * pool->size() + s.groups - 1) / s.groups;
-  s.chunks = std::clamp(wanted, 1, std::max(1, m / kTileRows));
+  const int tiles = (m + kTileRows - 1) / kTileRows;
+  const int wanted = std::clamp((kPartsPerThread * pool->size() + s.groups - 1) / s.groups, 1, tiles);
+  s.chunk_rows = (tiles + wanted - 1) / wanted * kTileRows;
+  s.chunks = (m + s.chunk_rows - 1) / s.chunk_rows;
+  // A last chunk of less than a tile joins the one before (the kernel tiles its remainder
+  // well; a part of 1-7 rows alone would be latency-bound).
+  if (s.chunks > 1 && m - (s.chunks - 1) * s.chunk_rows < kTileRows) --s.chunks;
+  if (s.chunks == 1) s.chunk_rows = m;
   return s;
 }
 
