@@ -619,7 +619,11 @@ def write_doc(path, r):
     add("|---|---|---|")
     for n, kb, cmd in r["rss"]:
         add(f"| {n} | {kb / 1024:.1f} MiB ({kb} kB) | `{cmd}` |")
-    add(f"\nThe weights file is {os.path.getsize(r['model_path']) / 2**20:.1f} MiB.")
+    add(f"\nThe weights file is {os.path.getsize(r['model_path']) / 2**20:.1f} MiB. The packed weights (the file's "
+        "tensors in the kernels' panel layout, plus the folded short FC) live in one block on 2 MiB transparent "
+        "huge pages where the kernel grants them (`madvise`; THP "
+        f"`{r.get('thp', 'unknown')}` here): about 4 MiB more resident memory than 4 KiB pages, for a steadier L2 "
+        "(`kernels::gather_packed`).")
     add("")
     add("## Versions")
     add("")
@@ -648,6 +652,16 @@ def write_doc(path, r):
     add("")
     with open(path, "w") as f:
         f.write("\n".join(L))
+
+
+def thp_mode():
+    """The transparent huge page mode this machine runs (the bracketed word), or 'unknown'."""
+    try:
+        text = open("/sys/kernel/mm/transparent_hugepage/enabled").read()
+    except OSError:
+        return "unknown"
+    m = re.search(r"\[(\w+)\]", text)
+    return m.group(1) if m else "unknown"
 
 
 def batch1_bound(r, ratio):
@@ -830,6 +844,7 @@ def main(argv=None):
         r = {"date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
              "command": "python tools/compare.py" + "".join(" " + shlex.quote(x) for x in (argv or sys.argv[1:])),
              "load_before": " ".join(open("/proc/loadavg").read().split()[:3]), "commands": commands,
+             "thp": thp_mode(),
              "openblas_env": ENGINE_OPENBLAS, "machine": machine_info(), "plot_path": a.plot,
              "peer_waits": a.peer_waits, "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
              "caller_omp": ENGINE_SAVED.get("OMP_WAIT_POLICY")}
