@@ -37,6 +37,10 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
     const float* ar[R];
     for (int r = 0; r < R; ++r) ar[r] = a[r * segments + s];
     const float* bs = b + s * seg_floats;
+    // Unrolled so that the R row pointers advance once per 4 steps, not every step: their
+    // increments otherwise compete with the multiply-adds for ports (measured ~5 % faster
+    // at batch 1 and 64; 8 is no better, 2 half as good).
+#pragma GCC unroll 4
     for (int kk = lo; kk < hi; ++kk) {
       __m512 v[P];
       for (int q = 0; q < P; ++q) v[q] = _mm512_loadu_ps(bs + q * panel_floats + static_cast<size_t>(kk) * kPanel);
