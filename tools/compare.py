@@ -814,7 +814,7 @@ def main(argv=None):
     ap.add_argument("--batches", type=int, nargs="+", default=[1, 4, 16, 64])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--horizon", type=int, default=25)
-    ap.add_argument("--rounds", type=int, default=3, help="interleaved timing rounds")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds (more make the medians steadier on a shared machine)")
     ap.add_argument("--seconds", type=float, default=0.5, help="timed seconds per runtime, setting and round")
     ap.add_argument("--warmup", type=int, default=1, help="untimed calls before each timed chunk")
     ap.add_argument("--micro-min-time", type=float, default=0.02, help="--benchmark_min_time of the microbenchmarks")
