@@ -103,8 +103,11 @@ void WorkerPool::loop(int slot) {
       start_.wait(lock, [&] { return generation_.load() != seen; });
       sleeping_workers_.fetch_sub(1);
     }
+    // The generation first, then stop_: the destructor sets stop_ before it bumps the
+    // generation, so a worker that has seen the final generation also sees stop_. (The
+    // other order could take the destructor's generation as a run, then sleep for good.)
+    seen = generation_.load();
     if (stop_.load()) return;
-    seen = generation_.load(std::memory_order_acquire);
     const int before = finished_.load();
     claim_parts(slot, seen);
     // The caller may be asleep waiting for a part this worker finished.
