@@ -184,8 +184,13 @@ TEST(PackedGemm, GatherKeepsValuesAndOwnershipInOneAlignedBlock) {
   std::vector<kernels::PackedMatrix*> list;
   for (auto& m : ms) list.push_back(&m);
   kernels::gather_packed(list);
-  const float* first = ms[0].values;
-  EXPECT_EQ(reinterpret_cast<uintptr_t>(first) % (uintptr_t{2} << 20), 0u);  // the block's start
+  // Under 2 MiB of panels (these): cache-line aligned, no huge page. From 2 MiB on: the
+  // block starts on a huge-page boundary.
+  const auto big_plain = testing::random_floats(size_t{1024} * 512, 99);
+  kernels::PackedMatrix big = kernels::pack_b(big_plain.data(), 1024, 512);  // exactly 2 MiB
+  kernels::gather_packed({&big});
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(big.values) % (uintptr_t{2} << 20), 0u);
+  EXPECT_EQ(kernels::unpack_b(big), big_plain);
   for (size_t i = 0; i < ms.size(); ++i) {
     EXPECT_EQ(reinterpret_cast<uintptr_t>(ms[i].values) % 64, 0u) << i;
     EXPECT_EQ(ms[i].storage.get(), ms[i].values) << i;

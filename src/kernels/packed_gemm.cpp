@@ -35,12 +35,15 @@ void gather_packed(const std::vector<PackedMatrix*>& matrices) {
   size_t floats = 0;
   for (const PackedMatrix* m : matrices) floats += line_up(m->size());
   if (floats == 0) return;
-  const size_t bytes = (floats * sizeof(float) + kHugePage - 1) / kHugePage * kHugePage;
-  float* block = static_cast<float*>(std::aligned_alloc(kHugePage, bytes));
+  // Weights smaller than one huge page fit any L2 as they are: no rounding up for them.
+  const bool huge = floats * sizeof(float) >= kHugePage;
+  const size_t align = huge ? kHugePage : 64;
+  const size_t bytes = (floats * sizeof(float) + align - 1) / align * align;
+  float* block = static_cast<float*>(std::aligned_alloc(align, bytes));
   if (!block) throw std::bad_alloc();
   std::shared_ptr<float[]> owner(block, [](float* q) { std::free(q); });
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-  madvise(block, bytes, MADV_HUGEPAGE);  // a hint: refused (THP off), the block stays on small pages
+  if (huge) madvise(block, bytes, MADV_HUGEPAGE);  // a hint: refused (THP off), small pages stay
 #endif
   size_t offset = 0;
   for (PackedMatrix* m : matrices) {

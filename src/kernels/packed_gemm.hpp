@@ -41,8 +41,9 @@ constexpr int panels_per_tile(int rows) { return rows <= 1 ? 8 : rows <= 3 ? 4 :
 // b is K x N row-major.
 PackedMatrix pack_b(const float* b, int k, int n);
 
-// Moves the matrices' panels, in the order given, into one block of memory that starts on a
-// 2 MiB boundary and asks the kernel for transparent huge pages (madvise, Linux). Why: a
+// Moves the matrices' panels, in the order given, into one block of memory; from 2 MiB of
+// panels on, the block starts on a 2 MiB boundary and asks the kernel for transparent huge
+// pages (madvise, Linux). Why: a
 // forecast streams the same few MiB of weights through each core's L2 block after block,
 // and on 4 KiB pages their physical addresses fall into the L2's sets unevenly, so some
 // sets overflow and the weights are fetched from L3 again (measured on the 2-core machine:
