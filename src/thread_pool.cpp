@@ -162,7 +162,6 @@ void run_gemm_part(void* ctx, int k, int /*thread*/) {
 // About this many parts per thread: enough that a faster thread can take over a slower
 // one's tail, few enough that claiming them costs little.
 constexpr int kPartsPerThread = 6;
-constexpr int kTileRows = 8;  // the kernel's full row tile
 
 // Below ~64k multiply-adds a fork-join costs more than it saves: one part.
 GemmSplit gemm_split(const WorkerPool* pool, int m, const kernels::PackedMatrix& b) {
@@ -171,13 +170,13 @@ GemmSplit gemm_split(const WorkerPool* pool, int m, const kernels::PackedMatrix&
   if (!pool || pool->size() < 2 || work < (int64_t{1} << 16)) return s;
   s.width = kernels::panels_per_tile(m);  // rows are split only where m > 8, so all chunks share it
   s.groups = (b.panels() + s.width - 1) / s.width;
-  const int tiles = (m + kTileRows - 1) / kTileRows;
+  const int tiles = (m + kernels::kTileRows - 1) / kernels::kTileRows;
   const int wanted = std::clamp((kPartsPerThread * pool->size() + s.groups - 1) / s.groups, 1, tiles);
-  s.chunk_rows = (tiles + wanted - 1) / wanted * kTileRows;
+  s.chunk_rows = (tiles + wanted - 1) / wanted * kernels::kTileRows;
   s.chunks = (m + s.chunk_rows - 1) / s.chunk_rows;
   // A last chunk of less than a tile joins the one before (the kernel tiles its remainder
   // well; a part of 1-7 rows alone would be latency-bound).
-  if (s.chunks > 1 && m - (s.chunks - 1) * s.chunk_rows < kTileRows) --s.chunks;
+  if (s.chunks > 1 && m - (s.chunks - 1) * s.chunk_rows < kernels::kTileRows) --s.chunks;
   if (s.chunks == 1) s.chunk_rows = m;
   return s;
 }

@@ -16,6 +16,7 @@
 namespace convmotion::kernels {
 
 constexpr int kPanel = 16;
+constexpr int kTileRows = 8;  // rows of the vector kernel's full tile
 
 struct PackedMatrix {
   int k = 0, n = 0;

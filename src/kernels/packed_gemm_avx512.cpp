@@ -13,7 +13,6 @@ namespace {
 // registers, 16 multiply-adds per 10 loads (measured 3-4 % above six rows, twelve spill).
 // Fewer rows take more panels, so that a tile still has at least 8 independent chains to
 // cover the multiply-add latency: one row (a GEMV) runs 8 panels, two or three run 4.
-constexpr int kTileRows = 8;
 constexpr int kKChunk = 256;
 
 // R rows x P panels of C, columns [col, col + 16 P): multiply-adds k0 <= k < k1 of each
