@@ -54,3 +54,28 @@ def test_two_phases_add_each_files_odd_rows_as_a_second_sequence(tmp_path):
     np.testing.assert_allclose(two.train["walking"][1], one.stats.normalize(raw[1::2]))
     assert train.parse(["--phases", "2"]).phases == 2 and train.parse([]).phases == 1
     assert train.parse(["--val-windows", "64"]).val_windows == 64 and train.parse([]).val_windows == 8
+
+
+def test_init_from_a_format_v1_file_copies_its_weights_and_checks_its_statistics(tmp_path):
+    import numpy as np
+    import pytest
+    import export as X
+    from reference import Config, ConvSeq2Seq, Normalization
+
+    cfg = Config(raw_dim=9, input_dim=6, channels=(2, 3, 3), kernel=(2, 3), hidden=8, decoder_hidden=8,
+                 classes=["a"], padding="same", dataset="test")
+    src = ConvSeq2Seq(cfg)
+    mean, std = np.linspace(-1, 1, 9), np.linspace(0.5, 2, 9)
+    dims = np.array([0, 1, 3, 4, 6, 8], np.int64)
+    path = str(tmp_path / "m.safetensors")
+    X.save(path, src, Normalization(mean, std, dims), cfg)
+    norm = {"mean": mean.tolist(), "std": std.tolist(), "dims_to_use": dims.tolist()}
+
+    dst = ConvSeq2Seq(cfg)
+    train.load_format_v1_weights(dst, path, norm, "data")
+    for k, v in src.state_dict().items():
+        torch.testing.assert_close(dst.state_dict()[k], v, rtol=0, atol=0)
+
+    shifted = dict(norm, mean=(mean + 0.1).tolist())
+    with pytest.raises(SystemExit, match="norm.mean differs"):
+        train.load_format_v1_weights(ConvSeq2Seq(cfg), path, shifted, "data")

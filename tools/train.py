@@ -30,7 +30,8 @@ evaluations of a converged run (docs/TRAINING.md); --val-windows 64 makes pickin
 checkpoint mean something, at ~8x the validation time (about 10 s on 2 cores).
 
 Fine-tuning: --init-from CKPT starts a new run (step 0 of --iters) from another run's
-model and Adam state; --anneal decays the learning rate linearly to 0 at --iters instead
+model and Adam state (or, given a format-v1 .safetensors such as weights/cmu.safetensors,
+from its weights with a fresh Adam state); --anneal decays the learning rate linearly to 0 at --iters instead
 of the staircase.
 
 Outputs in --out (default tools/runs/cmu): latest.pt (every --ckpt-minutes, atomic),
@@ -56,6 +57,7 @@ import torch.nn.functional as F
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import data as D  # noqa: E402
 import eval as E  # noqa: E402
+import export as X  # noqa: E402
 from reference import CEM, Config, ConvSeq2Seq  # noqa: E402
 
 SEED_LEN, HORIZON = 50, 25
@@ -179,6 +181,16 @@ def parse(argv=None):
     return ap.parse_args(argv)
 
 
+def load_format_v1_weights(model, path, norm, data_root):
+    """Copies a format-v1 file's weights into `model`; its normalization must be `norm`."""
+    src_model, src_norm, _ = X.load(path)
+    for k in ("mean", "std", "dims_to_use"):
+        a, b = np.asarray(getattr(src_norm, k), np.float64), np.asarray(norm[k], np.float64)
+        if a.shape != b.shape or not np.allclose(a, b, rtol=1e-5, atol=1e-6):
+            raise SystemExit(f"train.py: {path}: norm.{k} differs from the statistics of the data in {data_root}")
+    model.load_state_dict(src_model.state_dict())
+
+
 def main(argv=None):
     args = parse(argv)
     torch.set_num_threads(args.threads)
@@ -240,6 +252,12 @@ def main(argv=None):
         if ck.get("ema") is not None:
             ema, best_ema, ema_history = ck["ema"], ck["best_ema"], ck.get("ema_history", [])
         log(f"resumed from {latest} at step {step} (best val {best_val:.4f})")
+    elif args.init_from and args.init_from.endswith(".safetensors"):
+        # A shipped model (format v1): weights only, so Adam starts fresh. Its statistics
+        # must be the ones this data gives, or the weights would see shifted inputs.
+        load_format_v1_weights(model, args.init_from, norm, args.data)
+        log(f"start: {vars(args)}")
+        log(f"fine-tune from {args.init_from} (weights only; fresh optimizer state)")
     elif args.init_from:
         src = torch.load(args.init_from, map_location="cpu", weights_only=False)
         model.load_state_dict(src["model"])
