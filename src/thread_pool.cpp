@@ -46,6 +46,9 @@ WorkerPool::~WorkerPool() {
 void WorkerPool::claim_parts(int slot, uint64_t generation) {
   const uint32_t tag = static_cast<uint32_t>(generation);
   const int threads = size();
+  // Parts done are published once, when this thread finds nothing left to claim: a shared
+  // counter bumped per part would move its cache line between the cores every part.
+  int done = 0;
   for (int i = 0; i < threads; ++i) {
     Share& share = shares_[static_cast<size_t>((slot + i) % threads)];
     const bool own = i == 0;
@@ -55,11 +58,12 @@ void WorkerPool::claim_parts(int slot, uint64_t generation) {
       const uint64_t rest = own ? share_word(generation, front + 1, back) : share_word(generation, front, back - 1);
       if (!share.word.compare_exchange_weak(w, rest, std::memory_order_acq_rel)) continue;  // w reloaded
       fn_(ctx_, own ? front : back - 1, slot);
-      finished_.fetch_add(1);  // seq_cst: pairs with caller_sleeping_ (no lost wake-up)
+      ++done;
       w = share.word.load(std::memory_order_acquire);
     }
-    if (generation_of(w) != tag) return;  // this run is over and another has begun
+    if (generation_of(w) != tag) break;  // this run is over and another has begun
   }
+  if (done > 0) finished_.fetch_add(done);  // seq_cst: pairs with caller_sleeping_ (no lost wake-up)
 }
 
 void WorkerPool::run(int n, PartFn fn, void* ctx) {
