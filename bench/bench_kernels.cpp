@@ -14,6 +14,8 @@
 //                                         reading patches in place (no im2col), leaky ReLU
 //                                         fused, output panels split over T engine threads
 //   sgemm_peak/<n>/t<T>                   large square GEMMs (n = 1024, 2048): the sgemm ceiling
+//   fma_peak/t<T>                         independent fused multiply-adds on T threads, the
+//                                         widest vectors the CPU has: the arithmetic peak
 //   forecast/h25/b<B>/t<T>                Forecaster(model, B, T).forecast(..., 25, ...)
 //   streaming_tick/h25                    StreamingForecaster push + forecast(25)
 // <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for kernels::gemm and
@@ -21,11 +23,15 @@
 // Every benchmark reports real time; GEMMs report FLOP/s (2 M N K per call).
 #include <benchmark/benchmark.h>
 #include <cblas.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <cmath>
 #include <iterator>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "convmotion/convmotion.hpp"
@@ -124,6 +130,73 @@ void bm_gemm(benchmark::State& state, int m, int n, int k, int threads) {
     benchmark::ClobberMemory();
   }
   set_flops(state, m, n, k);
+}
+
+// 16 independent multiply-add chains of one vector each: enough to cover the FMA units'
+// latency, no memory traffic. Return the sum so that nothing is optimized away.
+#if defined(__x86_64__)
+__attribute__((target("avx512f"))) float fma_chains_avx512(int64_t steps) {
+  __m512 acc[16];
+  const __m512 mul = _mm512_set1_ps(1.0000001f), add = _mm512_set1_ps(1e-7f);
+  for (int i = 0; i < 16; ++i) acc[i] = _mm512_set1_ps(static_cast<float>(i));
+  for (int64_t s = 0; s < steps; ++s)
+    for (int i = 0; i < 16; ++i) acc[i] = _mm512_fmadd_ps(acc[i], mul, add);
+  alignas(64) float lanes[16];
+  float sum = 0.f;
+  for (int i = 0; i < 16; ++i) {
+    _mm512_store_ps(lanes, acc[i]);
+    for (float v : lanes) sum += v;
+  }
+  return sum;
+}
+
+__attribute__((target("avx2,fma"))) float fma_chains_avx2(int64_t steps) {
+  __m256 acc[16];
+  const __m256 mul = _mm256_set1_ps(1.0000001f), add = _mm256_set1_ps(1e-7f);
+  for (int i = 0; i < 16; ++i) acc[i] = _mm256_set1_ps(static_cast<float>(i));
+  for (int64_t s = 0; s < steps; ++s)
+    for (int i = 0; i < 16; ++i) acc[i] = _mm256_fmadd_ps(acc[i], mul, add);
+  alignas(32) float lanes[8];
+  float sum = 0.f;
+  for (int i = 0; i < 16; ++i) {
+    _mm256_store_ps(lanes, acc[i]);
+    for (float v : lanes) sum += v;
+  }
+  return sum;
+}
+#endif
+
+float fma_chains_scalar(int64_t steps) {
+  float acc[16];
+  for (int i = 0; i < 16; ++i) acc[i] = static_cast<float>(i);
+  for (int64_t s = 0; s < steps; ++s)
+    for (float& a : acc) a = std::fma(a, 1.0000001f, 1e-7f);
+  float sum = 0.f;
+  for (float a : acc) sum += a;
+  return sum;
+}
+
+// FLOP per step of the widest chains this CPU runs, and the function.
+std::pair<int, float (*)(int64_t)> widest_fma() {
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx512f")) return {16 * 16 * 2, fma_chains_avx512};
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {16 * 8 * 2, fma_chains_avx2};
+#endif
+  return {16 * 2, fma_chains_scalar};
+}
+
+void bm_fma_peak(benchmark::State& state, int threads) {
+  const auto [flop_per_step, chains] = widest_fma();
+  constexpr int64_t kSteps = int64_t{1} << 20;
+  for (auto _ : state) {
+    std::vector<std::thread> team;
+    std::vector<float> sums(static_cast<size_t>(threads));
+    for (int t = 0; t < threads; ++t) team.emplace_back([&, t] { sums[t] = chains(kSteps); });
+    for (std::thread& th : team) th.join();
+    benchmark::DoNotOptimize(sums.data());
+  }
+  state.counters["FLOP/s"] = benchmark::Counter(static_cast<double>(flop_per_step) * kSteps * threads,
+                                                benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // One conv layer (all rows, or the last output row) over `batch` channel-last input maps,
@@ -275,6 +348,11 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
                                    n, n, t)
           ->UseRealTime()
           ->Repetitions(n == 1024 ? 10 : 3);
+
+  for (int t : thread_counts)
+    benchmark::RegisterBenchmark(("fma_peak/t" + std::to_string(t)).c_str(), bm_fma_peak, t)
+        ->UseRealTime()
+        ->Repetitions(5);
 
   for (int b : batches)
     for (int t : thread_counts)

@@ -17,7 +17,7 @@ One command regenerates docs/PERFORMANCE.md and docs/perf_latency_vs_batch.png:
    PyTorch eager, ONNX Runtime, OpenVINO in this process, `motionpred bench --json` as a
    subprocess, plus `motionpred bench --streaming`;
 5. the kernel microbenchmarks of bench/ (when built with -DCONVMOTION_BUILD_BENCH=ON):
-   sgemm peak, every layer's GEMM, and a per-layer time breakdown of one forecast;
+   sgemm and FMA peaks, every layer's GEMM, and a per-layer time breakdown of one forecast;
 6. peak RSS of `motionpred predict` through /usr/bin/time -v.
 
 Nothing is written unless every step succeeds (the doc and the plot are renamed into
@@ -664,6 +664,17 @@ def thp_mode():
     return m.group(1) if m else "unknown"
 
 
+def fma_peak_text(r):
+    fma = r.get("fma_peak") or {}
+    if not fma:
+        return ""
+    return (" The arithmetic peak (`fma_peak`: 16 independent fused multiply-add chains of the widest vectors "
+            "per thread, no memory traffic) is " +
+            ", ".join(f"{fma[t]:.0f} GFLOP/s with {t} thread{'s' if t > 1 else ''}" for t in sorted(fma)) +
+            "; OpenBLAS's sgemm reaches " +
+            ", ".join(f"{100 * r['peak'][t] / fma[t]:.0f} %" for t in sorted(fma) if t in r["peak"]) + " of it.")
+
+
 def batch1_bound(r, ratio):
     """What keeps batch 1 from a fifth of the fastest peer, in this run's own figures."""
     text = ("What bounds batch 1: the exact forecast executes only the distinct conv rows (SPEC section 1), "
@@ -678,6 +689,12 @@ def batch1_bound(r, ratio):
              f"({peak:.0f} GFLOP/s, Roofline) at least {floor_ms:.2f} ms, against {target_ms:.2f} ms for a fifth "
              f"of the fastest peer's median; motionpred took {r['timing']['motionpred', 1, 2]['median']:.2f} ms "
              f"({ratio:.3f} x).")
+    fma = (r.get("fma_peak") or {}).get(2)
+    if fma:
+        text += (f" At the arithmetic peak ({fma:.0f} GFLOP/s, 2 threads) the same work takes "
+                 f"{2 * macs / (fma * 1e9) * 1e3:.2f} ms; the forecast ran at "
+                 f"{2 * macs / (r['timing']['motionpred', 1, 2]['median'] * 1e6):.0f} GFLOP/s, "
+                 f"{100 * 2 * macs / (r['timing']['motionpred', 1, 2]['median'] * 1e6) / fma:.0f} % of it.")
     if floor_ms >= target_ms:
         return text + (" A fifth lies below the arithmetic floor of any exact float32 engine here: only less "
                        "arithmetic or fewer weight bytes (bfloat16/AMX: not exact, so not the default) reach it.")
@@ -703,7 +720,7 @@ def write_roofline(add, r):
     add("Machine ceiling, the faster of a 1024³ and a 2048³ sgemm: " +
         ", ".join(f"{peak[t]:.0f} GFLOP/s with {t} thread{'s' if t > 1 else ''}" for t in sorted(peak)) +
         ". On a busy machine the ceiling's long calls are disturbed more than a layer's short ones, so a layer "
-        "can show more than 100 %.")
+        "can show more than 100 %." + fma_peak_text(r))
     add("")
     add("Each layer's GEMM as run by a plain forecast (`full`: the whole layer, M = batch x positions) and as an "
         "exact incremental forecast adds it per step (`row`: one new output row, M = batch x out_w); "
@@ -979,6 +996,7 @@ def main(argv=None):
             r["micro"] = micro
             r["peak"] = {t: max(micro[f"sgemm_peak/{n}/t{t}"]["FLOP/s"] / 1e9 for n in (1024, 2048))
                          for t in (1, 2)}
+            r["fma_peak"] = {t: micro[f"fma_peak/t{t}"]["FLOP/s"] / 1e9 for t in (1, 2) if f"fma_peak/t{t}" in micro}
             r["breakdown"] = {b: breakdown(micro, cfg, b, 1, a.horizon) for b in (1, 64)}
             notes = []
             for b in (1, 64):
