@@ -680,29 +680,29 @@ def batch1_bound(r, ratio):
     text = ("What bounds batch 1: the exact forecast executes only the distinct conv rows (SPEC section 1), "
             "but every one of them, the long-term encoder once and the fully connected layers every step, "
             "in float32.")
-    macs, peak = r.get("executed_macs", {}).get(1), (r.get("peak") or {}).get(2)
-    if not (macs and peak):
+    macs = r.get("executed_macs", {}).get(1)
+    fma, sgemm = (r.get("fma_peak") or {}).get(2), (r.get("peak") or {}).get(2)
+    # The floor is the arithmetic peak where it was measured (no exact float32 engine does the
+    # work faster), else the sgemm ceiling.
+    floor_gflops, floor_name = (fma, "arithmetic peak (`fma_peak`)") if fma else (sgemm, "sgemm ceiling")
+    if not (macs and floor_gflops):
         return text
     best = min(r["timing"][p, 1, 2]["median"] for p in PEERS)
-    floor_ms, target_ms = 2 * macs / (peak * 1e9) * 1e3, 0.2 * best
-    text += (f" That is {2 * macs / 1e9:.3f} GFLOP per forecast: at this machine's 2-thread sgemm ceiling "
-             f"({peak:.0f} GFLOP/s, Roofline) at least {floor_ms:.2f} ms, against {target_ms:.2f} ms for a fifth "
-             f"of the fastest peer's median; motionpred took {r['timing']['motionpred', 1, 2]['median']:.2f} ms "
-             f"({ratio:.3f} x).")
-    fma = (r.get("fma_peak") or {}).get(2)
-    if fma:
-        text += (f" At the arithmetic peak ({fma:.0f} GFLOP/s, 2 threads) the same work takes "
-                 f"{2 * macs / (fma * 1e9) * 1e3:.2f} ms; the forecast ran at "
-                 f"{2 * macs / (r['timing']['motionpred', 1, 2]['median'] * 1e6):.0f} GFLOP/s, "
-                 f"{100 * 2 * macs / (r['timing']['motionpred', 1, 2]['median'] * 1e6) / fma:.0f} % of it.")
+    took = r["timing"]["motionpred", 1, 2]["median"]
+    floor_ms, target_ms = 2 * macs / (floor_gflops * 1e9) * 1e3, 0.2 * best
+    text += (f" That is {2 * macs / 1e9:.3f} GFLOP per forecast: at this machine's 2-thread {floor_name} "
+             f"({floor_gflops:.0f} GFLOP/s, Roofline) at least {floor_ms:.2f} ms, against {target_ms:.2f} ms for a "
+             f"fifth of the fastest peer's median; motionpred took {took:.2f} ms ({ratio:.3f} x), "
+             f"{2 * macs / (took * 1e6):.0f} GFLOP/s, {100 * 2 * macs / (took * 1e6) / floor_gflops:.0f} % of it.")
     if floor_ms >= target_ms:
         return text + (" A fifth lies below the arithmetic floor of any exact float32 engine here: only less "
                        "arithmetic or fewer weight bytes (bfloat16/AMX: not exact, so not the default) reach it.")
     return text + (" The floor leaves room, so the gap is efficiency at batch-1 shapes: the conv GEMMs of one "
-                   "step have 13-221 rows and run below the ceiling (Roofline, `engine_gemm` rows), and the "
+                   "step have 13-221 rows and run below the peak (Roofline, `engine_gemm` rows), the "
                    "fully connected layers stream their weights once per call (CMU shapes: long.fc 6.4 MB per "
                    "forecast, the folded short FC 2 MB per block of 5 steps), which bandwidth, not FLOP/s, "
-                   "bounds.")
+                   "bounds, and the two threads meet at every layer (docs/PERF-LOG.md: the time by phase, and "
+                   "what was tried).")
 
 
 def write_roofline(add, r):
