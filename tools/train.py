@@ -31,8 +31,8 @@ checkpoint mean something, at ~8x the validation time (about 10 s on 2 cores).
 
 Fine-tuning: --init-from CKPT starts a new run (step 0 of --iters) from another run's
 model and Adam state (or, given a format-v1 .safetensors such as weights/cmu.safetensors,
-from its weights with a fresh Adam state); --anneal decays the learning rate linearly to 0 at --iters instead
-of the staircase.
+from its weights with a fresh Adam state); --anneal decays the learning rate linearly to 0
+at --iters instead of the staircase.
 
 Outputs in --out (default tools/runs/cmu): latest.pt (every --ckpt-minutes, atomic),
 best.pt, train.log, status.json. Resume: the same command with --resume.
