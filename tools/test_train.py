@@ -79,3 +79,19 @@ def test_init_from_a_format_v1_file_copies_its_weights_and_checks_its_statistics
     shifted = dict(norm, mean=(mean + 0.1).tolist())
     with pytest.raises(SystemExit, match="norm.mean differs"):
         train.load_format_v1_weights(ConvSeq2Seq(cfg), path, shifted, "data")
+
+
+def test_xavier_init_draws_glorot_uniform_weights_with_the_kernel_area_and_zero_biases():
+    torch.manual_seed(0)
+    net = nn.Sequential(nn.Conv2d(64, 128, (2, 7), bias=False), nn.Linear(3072, 520))
+    assert train.xavier_init(net) == 2
+    conv, fc = net[0], net[1]
+    # TensorFlow's glorot_uniform: limit sqrt(6 / (fan_in + fan_out)), fans times kT * kD.
+    conv_limit = math.sqrt(6 / (64 * 14 + 128 * 14))
+    fc_limit = math.sqrt(6 / (3072 + 520))
+    assert conv.weight.abs().max().item() <= conv_limit
+    assert conv.weight.abs().max().item() > 0.99 * conv_limit
+    assert math.isclose(fc.weight.std().item(), fc_limit / math.sqrt(3), rel_tol=0.01)
+    assert torch.count_nonzero(fc.bias).item() == 0
+    assert train.parse([]).init == "pytorch"
+    assert train.parse(["--init", "xavier"]).init == "xavier"

@@ -111,6 +111,19 @@ def swap_dropout(module: nn.Module, gen: np.random.Generator) -> int:
     return n
 
 
+def xavier_init(module: nn.Module) -> int:
+    """Glorot-uniform weights (fan_in/fan_out include the kernel's area, as TensorFlow's
+    glorot_uniform) and zero biases for every conv and linear layer; returns their count."""
+    n = 0
+    for m in module.modules():
+        if isinstance(m, (nn.Conv2d, nn.Linear)):
+            nn.init.xavier_uniform_(m.weight)
+            if m.bias is not None:
+                nn.init.zeros_(m.bias)
+            n += 1
+    return n
+
+
 def l2_penalty(module: nn.Module, coef: float, on: str = "weights"):
     params = [p for n, p in module.named_parameters() if p.requires_grad
               and (on == "all" or not n.endswith("bias"))]
@@ -165,6 +178,9 @@ def parse(argv=None):
                          "(e.g. 0.999), validated beside the raw weights; best_ema.pt keeps its best")
     ap.add_argument("--init-from", default=None,
                     help="start from this checkpoint's model and optimizer (a fine-tune)")
+    ap.add_argument("--init", choices=("pytorch", "xavier"), default="pytorch",
+                    help="xavier: Glorot-uniform weights and zero biases, TensorFlow's default "
+                         "and so the original code's; pytorch: PyTorch's own defaults")
     ap.add_argument("--adversarial", action=argparse.BooleanOptionalAction, default=True)
     ap.add_argument("--adv-weight", type=float, default=0.01)
     ap.add_argument("--cls-weight", type=float, default=0.1)
@@ -206,9 +222,10 @@ def main(argv=None):
         saved.setdefault("anneal", False)
         saved.setdefault("init_from", None)
         saved.setdefault("phases", 1)
+        saved.setdefault("init", "pytorch")
         saved.setdefault("val_windows", 8)  # best_val is only comparable with the same windows
         for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
-                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows"):
+                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init"):
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -223,10 +240,14 @@ def main(argv=None):
     cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, classes=list(D.ACTIONS), padding="valid",
                  dataset="cmu")
     model = ConvSeq2Seq(cfg)
+    if args.init == "xavier":
+        xavier_init(model)
     opt = torch.optim.Adam(model.parameters(), lr=args.lr)
     disc = dopt = None
     if args.adversarial:
         disc = Discriminator(cfg)
+        if args.init == "xavier":
+            xavier_init(disc)
         dopt = torch.optim.Adam(disc.parameters(), lr=args.lr)
     sampler = ds.sampler(args.seed)
     drop_gen = np.random.default_rng(args.seed + 1)
