@@ -332,6 +332,8 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
   std::vector<Fc> dense(std::begin(fcs), std::end(fcs));
   // The engine runs short.fc and fc1's z_short half as one folded GEMM where that saves work.
   if (m.short_fc1.in > 0) dense.push_back({"short.fc1_folded", &m.short_fc1});
+  // And long.fc with fc1's z_long half, once per forecast.
+  if (m.long_fc1.in > 0) dense.push_back({"long.fc1_folded", &m.long_fc1});
   for (const Fc& fc : dense)
     for (int b : batches)
       for (int t : thread_counts) {

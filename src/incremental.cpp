@@ -274,11 +274,16 @@ RowPieces EncoderCache::features(const FrameStore& frames, const int64_t* starts
 }
 
 void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out) {
+  encode(frames, starts, n, batch, enc_.fc, out);
+}
+
+void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, const DenseLayer& fc,
+                          float* out) {
   const RowPieces in = features(frames, starts, n, batch);
-  macs_ += static_cast<int64_t>(n) * batch * enc_.fc.in * enc_.fc.out;
-  for (int i = 0; i < n * batch; ++i) out_table_[i] = out + static_cast<size_t>(i) * enc_.fc.out;
-  parallel_packed_gemm_rows(team_, n * batch, in.pieces, in.segments, enc_.fc.weight, out_table_.data(), false,
-                            {enc_.fc.bias.data(), false, 0.f});
+  macs_ += static_cast<int64_t>(n) * batch * fc.in * fc.out;
+  for (int i = 0; i < n * batch; ++i) out_table_[i] = out + static_cast<size_t>(i) * fc.out;
+  parallel_packed_gemm_rows(team_, n * batch, in.pieces, in.segments, fc.weight, out_table_.data(), false,
+                            {fc.bias.data(), false, 0.f});
 }
 
 // ---------------------------------------------------------------------------------------
@@ -310,7 +315,7 @@ ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPo
       short_(model.short_encoder, model.config.leaky_slope, max_batch, block_, team) {
   const Config& c = m_.config;
   const size_t b = static_cast<size_t>(max_batch);
-  z_long_.resize(b * m_.long_encoder.fc.out);
+  z_long_.resize(b * std::max(m_.long_encoder.fc.out, m_.long_fc1.out));
   z_short_.resize(block_ * b * c.hidden);
   decoder_base_.resize(b * c.decoder_hidden);
   decoder_h_.resize(block_ * b * c.decoder_hidden);
@@ -345,15 +350,21 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
   const Config& c = m_.config;
   const int D = c.input_dim, H = c.hidden, dec = c.decoder_hidden;
 
-  // z_long (and the class logits past `hidden`), once per forecast; fc1's z_long half
-  // and bias are the same for every step.
+  // fc1's z_long part and bias, the same for every step, once per forecast.
   starts_[0] = first_frame;
-  long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
-  const int zl = m_.long_encoder.fc.out;
   const bool folded = m_.short_fc1.in > 0;
-  decoder_macs_ += static_cast<int64_t>(batch) * H * dec;
-  parallel_packed_gemm(team_, batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
-                       {folded ? m_.fc1_folded_bias.data() : m_.decoder_fc1_long.bias.data(), false, 0.f});
+  if (m_.long_fc1.in > 0) {  // straight from the long encoder's features (z_long is never formed)
+    long_.encode(frames_, starts_.data(), 1, batch, m_.long_fc1, z_long_.data());
+    for (int b = 0; b < batch; ++b)
+      std::memcpy(decoder_base_.data() + static_cast<size_t>(b) * dec,
+                  z_long_.data() + static_cast<size_t>(b) * m_.long_fc1.out, sizeof(float) * dec);
+  } else {  // z_long (and the class logits past `hidden`), then fc1's z_long half
+    long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
+    const int zl = m_.long_encoder.fc.out;
+    decoder_macs_ += static_cast<int64_t>(batch) * H * dec;
+    parallel_packed_gemm(team_, batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
+                         {folded ? m_.fc1_folded_bias.data() : m_.decoder_fc1_long.bias.data(), false, 0.f});
+  }
 
   const int64_t first_window = first_frame + c.seed_length - c.window;
   const int64_t first_predicted = first_frame + c.seed_length;

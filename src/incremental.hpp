@@ -89,6 +89,8 @@ class EncoderCache {
   // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
   // out[(i * batch + b) * fc.out ...].
   void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out);
+  // The same with another fully connected layer over the same features (Model::Impl::long_fc1).
+  void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, const DenseLayer& fc, float* out);
   // The same windows' conv features before the FC, row i * batch + b of fc.in floats, as the
   // last conv layer's rows where they are cached; valid until the next call.
   RowPieces features(const FrameStore& frames, const int64_t* starts, int n, int batch);

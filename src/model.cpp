@@ -313,6 +313,49 @@ void fold_short_fc_into_fc1(Model::Impl* m) {
   }
 }
 
+// long.fc's z_long columns then fc1's z_long half, likewise (Model::Impl::long_fc1). Runs
+// after fold_short_fc_into_fc1, whose bias it takes over.
+void fold_long_fc_into_fc1(Model::Impl* m) {
+  const DenseLayer& fc = m->long_encoder.fc;
+  const DenseLayer& half = m->decoder_fc1_long;
+  const int64_t features = fc.in, hidden = half.in, dec = half.out, classes = fc.out - hidden;
+  if (features * (dec + classes) >= features * fc.out + hidden * dec) return;
+  constexpr int64_t kMaxFoldMultiplyAdds = int64_t{4} << 30;  // 0.81 G for CMU, 1.64 G for H3.6M
+  if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
+  kernels::use_single_threaded_blas();
+  const std::vector<float> w32 = kernels::unpack_b(fc.weight), h32 = kernels::unpack_b(half.weight);
+  std::vector<double> a(static_cast<size_t>(features * hidden));
+  for (int64_t i = 0; i < features; ++i)
+    for (int64_t j = 0; j < hidden; ++j)
+      a[static_cast<size_t>(i * hidden + j)] = w32[static_cast<size_t>(i * fc.out + j)];
+  const std::vector<double> b(h32.begin(), h32.end());
+  std::vector<double> product(static_cast<size_t>(features * dec));
+  kernels::gemm_f64(static_cast<int>(features), static_cast<int>(dec), static_cast<int>(hidden), a.data(), b.data(),
+                    product.data());
+  const int64_t out = dec + classes;
+  std::vector<float> folded(static_cast<size_t>(features * out));
+  for (int64_t i = 0; i < features; ++i) {
+    for (int64_t o = 0; o < dec; ++o)
+      folded[static_cast<size_t>(i * out + o)] = static_cast<float>(product[static_cast<size_t>(i * dec + o)]);
+    for (int64_t k = 0; k < classes; ++k)
+      folded[static_cast<size_t>(i * out + dec + k)] = w32[static_cast<size_t>(i * fc.out + hidden + k)];
+  }
+  DenseLayer& f = m->long_fc1;
+  f.in = static_cast<int>(features);
+  f.out = static_cast<int>(out);
+  f.weight = kernels::pack_b(folded.data(), f.in, f.out);
+  f.bias.resize(static_cast<size_t>(out));
+  const bool short_folded = m->short_fc1.in > 0;
+  for (int64_t o = 0; o < dec; ++o) {
+    // fc1.bias + short.fc.bias * fc1's z_short half (when folded) + long.fc.bias * z_long half.
+    double sum = short_folded ? m->fc1_folded_bias[static_cast<size_t>(o)] : half.bias[static_cast<size_t>(o)];
+    for (int64_t j = 0; j < hidden; ++j)
+      sum += static_cast<double>(fc.bias[static_cast<size_t>(j)]) * b[static_cast<size_t>(j * dec + o)];
+    f.bias[static_cast<size_t>(o)] = static_cast<float>(sum);
+  }
+  for (int64_t k = 0; k < classes; ++k) f.bias[static_cast<size_t>(dec + k)] = fc.bias[static_cast<size_t>(hidden + k)];
+}
+
 int64_t encoder_macs(const ConvEncoder& e) {
   int64_t macs = 0;
   for (const auto& s : e.conv) macs += static_cast<int64_t>(s.positions()) * s.patch() * s.out_c;
@@ -408,11 +451,13 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
       pack_dense(finite_f32(f, "decoder.fc2.weight"), finite_f32(f, "decoder.fc2.bias"), cfg.input_dim,
                  cfg.decoder_hidden);
   fold_short_fc_into_fc1(impl.get());
-  // One block, in the order a forecast block reads them (the unfolded pair last).
+  fold_long_fc_into_fc1(impl.get());
+  // One block, in the order a forecast reads them (the unfolded layers last: classification
+  // and the reference path read them).
   ConvEncoder &lo = impl->long_encoder, &sh = impl->short_encoder;
   kernels::gather_packed({&sh.conv_weight[0], &sh.conv_weight[1], &sh.conv_weight[2], &impl->short_fc1.weight,
                           &impl->decoder_fc2.weight, &lo.conv_weight[0], &lo.conv_weight[1], &lo.conv_weight[2],
-                          &lo.fc.weight, &impl->decoder_fc1_long.weight, &sh.fc.weight,
+                          &impl->long_fc1.weight, &lo.fc.weight, &impl->decoder_fc1_long.weight, &sh.fc.weight,
                           &impl->decoder_fc1_short.weight});
 
   Normalizer& norm = impl->norm;

@@ -131,6 +131,31 @@ TEST(Incremental, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
   EXPECT_EQ(wide->impl().short_fc1.in, 0);
 }
 
+TEST(Incremental, FoldsLongFcIntoDecoderFc1WithTheClassLogitsKeptAsTheyAre) {
+  testing::TempDir dir;
+  nlohmann::json config = testing::small_config(false);
+  config["decoder_hidden"] = 6;
+  const auto narrow = load_json_model(config, dir);
+  const Model::Impl& m = narrow->impl();
+  const DenseLayer& fc = m.long_encoder.fc;
+  const int hidden = m.config.hidden, dec = 6, classes = fc.out - hidden;
+  ASSERT_EQ(m.long_fc1.in, fc.in);
+  ASSERT_EQ(m.long_fc1.out, dec + classes);
+  // The logits' columns and biases are long.fc's own, so the recognized action keeps its bits.
+  const std::vector<float> folded = kernels::unpack_b(m.long_fc1.weight), original = kernels::unpack_b(fc.weight);
+  for (int i = 0; i < fc.in; ++i)
+    for (int k = 0; k < classes; ++k)
+      ASSERT_EQ(folded[static_cast<size_t>(i) * m.long_fc1.out + dec + k],
+                original[static_cast<size_t>(i) * fc.out + hidden + k]);
+  for (int k = 0; k < classes; ++k) EXPECT_EQ(m.long_fc1.bias[dec + k], fc.bias[hidden + k]);
+  // 30 long features: folded, 30 x (6 + 2) < 30 x (8 + 2) + 8 x 6 multiply-adds; with a wide
+  // decoder 30 x (64 + 2) > 30 x 10 + 8 x 64, so the two layers stay apart.
+  EXPECT_EQ(fc.in, 30);
+  config["decoder_hidden"] = 64;
+  const auto wide = load_json_model(config, dir);
+  EXPECT_EQ(wide->impl().long_fc1.in, 0);
+}
+
 TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
   // CMU-shaped geometry (D = 70, valid, 50/49/20) with few channels: the engine must compute
   // far fewer conv rows than encoding every window.

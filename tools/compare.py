@@ -389,9 +389,14 @@ def breakdown(micro, cfg, batch, threads, horizon):
         name = f"long.conv{l + 1}"
         plain, inc = conv(name, "full")
         rows.append((f"{name} (im2col + GEMM + leaky ReLU)", "once", 1, plain, 1, inc))
+    # Likewise long.fc and fc1's z_long half (Model::Impl::long_fc1), once per forecast.
+    long_folded = f"gemm/long.fc1_folded/b{batch}/t{threads}" in micro
     for fc in ("long.fc", "decoder.fc1_long"):
         plain, inc = dense(fc)
-        rows.append((fc, "once", 1, plain, 1, inc))
+        rows.append((fc, "once", 1, plain, 0 if long_folded else 1, 0.0 if long_folded else inc))
+    if long_folded:
+        _, inc = dense("long.fc1_folded")
+        rows.append(("long.fc x fc1 z_long half, folded at load", "once", 0, 0.0, 1, inc))
     cum = 1
     for l in range(3):
         cum *= cfg.stride[0]
@@ -620,7 +625,7 @@ def write_doc(path, r):
     for n, kb, cmd in r["rss"]:
         add(f"| {n} | {kb / 1024:.1f} MiB ({kb} kB) | `{cmd}` |")
     add(f"\nThe weights file is {os.path.getsize(r['model_path']) / 2**20:.1f} MiB. The packed weights (the file's "
-        "tensors in the kernels' panel layout, plus the folded short FC) live in one block on 2 MiB transparent "
+        "tensors in the kernels' panel layout, plus the folded short and long FCs, about 8 MiB for CMU) live in one block on 2 MiB transparent "
         "huge pages where the kernel grants them (`madvise`; THP "
         f"`{r.get('thp', 'unknown')}` here): about 4 MiB more resident memory than 4 KiB pages, for a steadier L2 "
         "(`kernels::gather_packed`).")
@@ -699,7 +704,7 @@ def batch1_bound(r, ratio):
                        "arithmetic or fewer weight bytes (bfloat16/AMX: not exact, so not the default) reach it.")
     return text + (" The floor leaves room, so the gap is efficiency at batch-1 shapes: the conv GEMMs of one "
                    "step have 13-221 rows and run below the peak (Roofline, `engine_gemm` rows), the "
-                   "fully connected layers stream their weights once per call (CMU shapes: long.fc 6.4 MB per "
+                   "fully connected layers stream their weights once per call (CMU shapes: the folded long FC 6.4 MB per "
                    "forecast, the folded short FC 2 MB per block of 5 steps), which bandwidth, not FLOP/s, "
                    "bounds, and the two threads meet at every layer (docs/PERF-LOG.md: the time by phase, and "
                    "what was tried).")
@@ -734,7 +739,8 @@ def write_roofline(add, r):
     add(head)
     add("|---|---|---|" + "---|---|" * len(threads) * len(kinds))
     names = [f"{e}.conv{l}/{sc}" for e in ("long", "short") for l in (1, 2, 3) for sc in ("full", "row")]
-    names += ["long.fc", "short.fc", "decoder.fc1_long", "decoder.fc1_short", "short.fc1_folded", "decoder.fc2"]
+    names += ["long.fc", "short.fc", "decoder.fc1_long", "decoder.fc1_short", "short.fc1_folded", "long.fc1_folded",
+              "decoder.fc2"]
     for n in names:
         for b in (1, 64):
             cells = []
