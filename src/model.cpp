@@ -281,29 +281,60 @@ void pack_encoder(const SafetensorsFile& f, const std::string& prefix, int fc_ou
   enc->fc.bias = finite_f32(f, prefix + ".fc.bias");
 }
 
+// Load time stays bounded for any file: a fold costs features x hidden x decoder_hidden
+// multiply-adds (CMU: 0.27 G short, 0.81 G long; H3.6M: 0.70 G, 1.64 G).
+constexpr int64_t kMaxFoldMultiplyAdds = int64_t{4} << 30;
+
+// The first `cols` columns of the packed `fc` (features x fc.out) times `half`
+// (cols x dec, packed), in double and rounded once, followed by fc's next `extra` columns as
+// they are: a features x (dec + extra) row-major matrix. A block of feature rows at a time,
+// read in place from the packed layer, so the double temporaries stay at 2 x 256 rows
+// (whole-matrix copies would add tens of MiB to the loader's peak memory).
+std::vector<float> fold_columns(const kernels::PackedMatrix& fc, int64_t cols, const std::vector<double>& half,
+                                int64_t dec, int64_t extra) {
+  const int64_t features = fc.k, out = dec + extra;
+  const auto w = [&fc](int64_t k, int64_t n) {
+    return fc.values[(n / kernels::kPanel * fc.k + k) * kernels::kPanel + n % kernels::kPanel];
+  };
+  std::vector<float> folded(static_cast<size_t>(features * out));
+  const int64_t kRows = std::min<int64_t>(256, features);
+  std::vector<double> a(static_cast<size_t>(kRows * cols)), product(static_cast<size_t>(kRows * dec));
+  for (int64_t i0 = 0; i0 < features; i0 += kRows) {
+    const int64_t rows = std::min(kRows, features - i0);
+    for (int64_t i = 0; i < rows; ++i)
+      for (int64_t j = 0; j < cols; ++j) a[static_cast<size_t>(i * cols + j)] = w(i0 + i, j);
+    kernels::gemm_f64(static_cast<int>(rows), static_cast<int>(dec), static_cast<int>(cols), a.data(), half.data(),
+                      product.data());
+    for (int64_t i = 0; i < rows; ++i) {
+      float* row = folded.data() + static_cast<size_t>((i0 + i) * out);
+      for (int64_t o = 0; o < dec; ++o) row[o] = static_cast<float>(product[static_cast<size_t>(i * dec + o)]);
+      for (int64_t k = 0; k < extra; ++k) row[dec + k] = w(i0 + i, cols + k);
+    }
+  }
+  return folded;
+}
+
+std::vector<double> unpack_f64(const kernels::PackedMatrix& p) {
+  const std::vector<float> f = kernels::unpack_b(p);
+  return {f.begin(), f.end()};
+}
+
 // short.fc then fc1's z_short half, as one features x decoder_hidden matrix, when that is
 // fewer multiply-adds per step than the two (always, unless decoder_hidden is far above
-// hidden). The product is taken in double and rounded once.
+// hidden).
 void fold_short_fc_into_fc1(Model::Impl* m) {
   const DenseLayer& fc = m->short_encoder.fc;
   const DenseLayer& half = m->decoder_fc1_short;
   const int64_t features = fc.in, hidden = fc.out, dec = half.out;
   if (features * dec >= features * hidden + hidden * dec) return;
-  // Load time stays bounded for any file: the fold costs features x hidden x decoder_hidden
-  // multiply-adds (0.27 G for the CMU shapes, 0.70 G for H3.6M's).
-  constexpr int64_t kMaxFoldMultiplyAdds = int64_t{4} << 30;
   if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
   // OpenBLAS's own threads, once woken, spin for a while after the call: on a small
   // machine that would take cores from the first forecasts. The engine never needs them.
   kernels::use_single_threaded_blas();
-  const std::vector<float> a32 = kernels::unpack_b(fc.weight), b32 = kernels::unpack_b(half.weight);
-  const std::vector<double> a(a32.begin(), a32.end()), b(b32.begin(), b32.end());
-  std::vector<double> product(static_cast<size_t>(features * dec));
-  kernels::gemm_f64(fc.in, half.out, fc.out, a.data(), b.data(), product.data());
-  const std::vector<float> folded(product.begin(), product.end());
+  const std::vector<double> b = unpack_f64(half.weight);
   m->short_fc1.in = fc.in;
   m->short_fc1.out = half.out;
-  m->short_fc1.weight = kernels::pack_b(folded.data(), fc.in, half.out);
+  m->short_fc1.weight = kernels::pack_b(fold_columns(fc.weight, hidden, b, dec, 0).data(), fc.in, half.out);
   m->fc1_folded_bias.resize(static_cast<size_t>(dec));
   for (int64_t o = 0; o < dec; ++o) {
     double sum = m->decoder_fc1_long.bias[static_cast<size_t>(o)];
@@ -313,38 +344,22 @@ void fold_short_fc_into_fc1(Model::Impl* m) {
   }
 }
 
-// long.fc's z_long columns then fc1's z_long half, likewise (Model::Impl::long_fc1). Runs
-// after fold_short_fc_into_fc1, whose bias it takes over.
+// long.fc's z_long columns then fc1's z_long half, likewise, with the class logits' columns
+// after them (Model::Impl::long_fc1). Runs after fold_short_fc_into_fc1, whose bias it
+// takes over.
 void fold_long_fc_into_fc1(Model::Impl* m) {
   const DenseLayer& fc = m->long_encoder.fc;
   const DenseLayer& half = m->decoder_fc1_long;
   const int64_t features = fc.in, hidden = half.in, dec = half.out, classes = fc.out - hidden;
   if (features * (dec + classes) >= features * fc.out + hidden * dec) return;
-  constexpr int64_t kMaxFoldMultiplyAdds = int64_t{4} << 30;  // 0.81 G for CMU, 1.64 G for H3.6M
   if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
   kernels::use_single_threaded_blas();
-  const std::vector<float> w32 = kernels::unpack_b(fc.weight), h32 = kernels::unpack_b(half.weight);
-  std::vector<double> a(static_cast<size_t>(features * hidden));
-  for (int64_t i = 0; i < features; ++i)
-    for (int64_t j = 0; j < hidden; ++j)
-      a[static_cast<size_t>(i * hidden + j)] = w32[static_cast<size_t>(i * fc.out + j)];
-  const std::vector<double> b(h32.begin(), h32.end());
-  std::vector<double> product(static_cast<size_t>(features * dec));
-  kernels::gemm_f64(static_cast<int>(features), static_cast<int>(dec), static_cast<int>(hidden), a.data(), b.data(),
-                    product.data());
-  const int64_t out = dec + classes;
-  std::vector<float> folded(static_cast<size_t>(features * out));
-  for (int64_t i = 0; i < features; ++i) {
-    for (int64_t o = 0; o < dec; ++o)
-      folded[static_cast<size_t>(i * out + o)] = static_cast<float>(product[static_cast<size_t>(i * dec + o)]);
-    for (int64_t k = 0; k < classes; ++k)
-      folded[static_cast<size_t>(i * out + dec + k)] = w32[static_cast<size_t>(i * fc.out + hidden + k)];
-  }
+  const std::vector<double> b = unpack_f64(half.weight);
   DenseLayer& f = m->long_fc1;
-  f.in = static_cast<int>(features);
-  f.out = static_cast<int>(out);
-  f.weight = kernels::pack_b(folded.data(), f.in, f.out);
-  f.bias.resize(static_cast<size_t>(out));
+  f.in = fc.in;
+  f.out = static_cast<int>(dec + classes);
+  f.weight = kernels::pack_b(fold_columns(fc.weight, hidden, b, dec, classes).data(), f.in, f.out);
+  f.bias.resize(static_cast<size_t>(f.out));
   const bool short_folded = m->short_fc1.in > 0;
   for (int64_t o = 0; o < dec; ++o) {
     // fc1.bias + short.fc.bias * fc1's z_short half (when folded) + long.fc.bias * z_long half.

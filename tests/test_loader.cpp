@@ -799,7 +799,8 @@ TEST_F(Loader, HugeClaimsAllocateNoMoreThanTheFile) {
 }
 
 // A valid model: the file, a copy of each tensor while it is packed, the packed weights and
-// whatever precomputed layouts the engine keeps; measured 5.9x for this fixture.
+// whatever precomputed layouts the engine keeps (the folded short and long FCs); measured
+// 8.6x for this fixture.
 TEST_F(Loader, ValidLoadAllocatesAFewTimesTheFileSize) {
   const std::string path = std::string(CONVMOTION_FIXTURES_DIR) + "/same_d24.safetensors";
   const int64_t size = static_cast<int64_t>(testing::read_text(path).size());
