@@ -18,6 +18,9 @@
 //                                         widest vectors the CPU has: the arithmetic peak
 //   forecast/h25/b<B>/t<T>                Forecaster(model, B, T).forecast(..., 25, ...)
 //   streaming_tick/h25                    StreamingForecaster push + forecast(25)
+//   short_block/b1/t<T>                   one 5-step block of the batch-1 short-term path
+//                                         (new conv2 and conv3 rows, folded FC, fc2) back to
+//                                         back; counters give each stage's µs
 // <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for kernels::gemm and
 // the WorkerPool's for engine_gemm.
 // Every benchmark reports real time; GEMMs report FLOP/s (2 M N K per call).
@@ -27,6 +30,7 @@
 #include <immintrin.h>
 #endif
 
+#include <chrono>
 #include <cmath>
 #include <iterator>
 #include <memory>
@@ -35,6 +39,7 @@
 #include <vector>
 
 #include "convmotion/convmotion.hpp"
+#include "incremental.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
 #include "model_impl.hpp"
@@ -199,36 +204,88 @@ void bm_fma_peak(benchmark::State& state, int threads) {
                                                 benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// One conv layer (all rows, or the last output row) over `batch` channel-last input maps,
-// with the packed weights the model holds: each output position's patch is kernel_t pieces
-// of its input rows, as EncoderCache reads them (valid padding: no column padding needed).
-void bm_engine_conv(benchmark::State& state, ConvShape s, const cm::kernels::PackedMatrix* w, bool row, int batch,
-                    int threads) {
-  const size_t in_floats = static_cast<size_t>(s.in_t) * s.in_w * s.in_c;
-  const std::vector<float> in = cm::testing::random_floats(in_floats * batch, 1);
-  const int first = row ? s.out_t - 1 : 0, rows = row ? 1 : s.out_t;
-  const int m = batch * rows * s.out_w;
-  std::vector<float> out(static_cast<size_t>(m) * s.out_c);
+// Operands of one conv layer (all rows, or the last output row) over `batch` channel-last
+// input maps, as EncoderCache reads them: each output position's patch is kernel_t pieces of
+// its input rows (valid padding: no column padding needed).
+struct ConvOperands {
+  std::vector<float> in, out;
   std::vector<const float*> pieces;
   std::vector<float*> c_rows;
-  const float zeros_row[1] = {0.f};
+  int m = 0;
+};
+
+ConvOperands conv_operands(const ConvShape& s, bool row, int batch) {
+  ConvOperands o;
+  const size_t in_floats = static_cast<size_t>(s.in_t) * s.in_w * s.in_c;
+  o.in = cm::testing::random_floats(in_floats * batch, 1);
+  const int first = row ? s.out_t - 1 : 0, rows = row ? 1 : s.out_t;
+  o.m = batch * rows * s.out_w;
+  o.out.resize(static_cast<size_t>(o.m) * s.out_c);
+  static const float zeros_row[1] = {0.f};
   for (int b = 0; b < batch; ++b)
     for (int ot = first; ot < first + rows; ++ot)
       for (int ow = 0; ow < s.out_w; ++ow) {
         for (int kt = 0; kt < s.kernel_t; ++kt) {
           const int t = ot * s.stride_t - s.pad_t + kt;
-          const float* r = in.data() + b * in_floats + static_cast<size_t>(t) * s.in_w * s.in_c;
-          pieces.push_back(t < 0 || t >= s.in_t ? zeros_row : r + static_cast<size_t>(ow) * s.stride_w * s.in_c);
+          const float* r = o.in.data() + b * in_floats + static_cast<size_t>(t) * s.in_w * s.in_c;
+          o.pieces.push_back(t < 0 || t >= s.in_t ? zeros_row : r + static_cast<size_t>(ow) * s.stride_w * s.in_c);
         }
-        c_rows.push_back(out.data() + c_rows.size() * s.out_c);
+        o.c_rows.push_back(o.out.data() + o.c_rows.size() * s.out_c);
       }
+  return o;
+}
+
+// One conv layer with the packed weights the model holds.
+void bm_engine_conv(benchmark::State& state, ConvShape s, const cm::kernels::PackedMatrix* w, bool row, int batch,
+                    int threads) {
+  ConvOperands o = conv_operands(s, row, batch);
   cm::WorkerPool pool(threads);
   for (auto _ : state) {
-    cm::parallel_packed_gemm_rows(&pool, m, pieces.data(), s.kernel_t, *w, c_rows.data(), false, {nullptr, true, 0.2f});
-    benchmark::DoNotOptimize(out.data());
+    cm::parallel_packed_gemm_rows(&pool, o.m, o.pieces.data(), s.kernel_t, *w, o.c_rows.data(), false,
+                                  {nullptr, true, 0.2f});
+    benchmark::DoNotOptimize(o.out.data());
     benchmark::ClobberMemory();
   }
-  set_flops(state, m, s.out_c, s.patch());
+  set_flops(state, o.m, s.out_c, s.patch());
+}
+
+// One block of batch-1 steps after the first, as ForecastEngine runs it, back to back: the
+// block's new conv2 and conv3 rows (M = block x out_w), the folded short FC and fc2 (M =
+// block). Each stage's mean time is a counter: compared with the same products timed alone,
+// it shows what the others' weights, streamed in between, cost each one.
+void bm_short_block(benchmark::State& state, std::shared_ptr<const cm::Model> model, int block, int threads) {
+  const cm::Model::Impl& m = model->impl();
+  const cm::ConvEncoder& enc = m.short_encoder;
+  ConvOperands c2 = conv_operands(enc.conv[1], false, block), c3 = conv_operands(enc.conv[2], false, block);
+  c2.m = block * enc.conv[1].out_w;  // the first `block` rows' positions
+  c3.m = block * enc.conv[2].out_w;
+  const cm::DenseLayer& fc2 = m.decoder_fc2;
+  const std::vector<float> features = cm::testing::random_floats(static_cast<size_t>(block) * m.short_fc1.in, 3);
+  std::vector<float> h(static_cast<size_t>(block) * m.short_fc1.out), x(static_cast<size_t>(block) * fc2.out);
+  cm::WorkerPool pool(threads);
+  using Clock = std::chrono::steady_clock;
+  double seconds[4] = {};
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    cm::parallel_packed_gemm_rows(&pool, c2.m, c2.pieces.data(), enc.conv[1].kernel_t, enc.conv_weight[1],
+                                  c2.c_rows.data(), false, {nullptr, true, 0.2f});
+    const Clock::time_point t1 = Clock::now();
+    cm::parallel_packed_gemm_rows(&pool, c3.m, c3.pieces.data(), enc.conv[2].kernel_t, enc.conv_weight[2],
+                                  c3.c_rows.data(), false, {nullptr, true, 0.2f});
+    const Clock::time_point t2 = Clock::now();
+    cm::parallel_packed_gemm(&pool, block, features.data(), m.short_fc1.in, m.short_fc1.weight, h.data(),
+                             m.short_fc1.out, false, {nullptr, true, 0.2f});
+    const Clock::time_point t3 = Clock::now();
+    cm::parallel_packed_gemm(&pool, block, h.data(), fc2.in, fc2.weight, x.data(), fc2.out, false,
+                             {fc2.bias.data(), false, 0.f});
+    const Clock::time_point t4 = Clock::now();
+    const Clock::time_point t[] = {t0, t1, t2, t3, t4};
+    for (int i = 0; i < 4; ++i) seconds[i] += std::chrono::duration<double>(t[i + 1] - t[i]).count();
+    benchmark::DoNotOptimize(x.data());
+    benchmark::ClobberMemory();
+  }
+  const char* names[] = {"conv2_us", "conv3_us", "fc_us", "fc2_us"};
+  for (int i = 0; i < 4; ++i) state.counters[names[i]] = 1e6 * seconds[i] / static_cast<double>(state.iterations());
 }
 
 void bm_engine_fc(benchmark::State& state, const cm::DenseLayer* fc, int m, int threads) {
@@ -342,6 +399,12 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
         benchmark::RegisterBenchmark(("engine_" + name).c_str(), bm_engine_fc, fc.layer, b, t)->UseRealTime();
       }
 
+  // The folded FC is the engine's batch-1 path (a model whose fold costs more has none).
+  if (m.short_fc1.in > 0)
+    for (int t : thread_counts)
+      benchmark::RegisterBenchmark(("short_block/b1/t" + std::to_string(t)).c_str(), bm_short_block, model,
+                                   cm::ForecastEngine(m, 1).block(), t)
+          ->UseRealTime();
   // Two sizes: on a shared machine the shorter calls more often run undisturbed, so the
   // ceiling is the faster of the two (and of many repetitions).
   for (int n : {1024, 2048})
