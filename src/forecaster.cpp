@@ -3,6 +3,7 @@
 // early takes runs left in another's (WorkerPool).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <thread>
 
@@ -45,6 +46,11 @@ constexpr int kLaneChunk = 8;
 // it is instead. Checked before any work, for every value (used dims or not).
 void check_seeds_finite(const char* what, const float* seeds, int batch, const Config& c) {
   const size_t n = static_cast<size_t>(batch) * c.seed_length * c.raw_dim;
+  // One branch-free pass the compiler vectorizes (the other threads wait while it runs); the
+  // culprit is looked for only if there is one.
+  int bad = 0;
+  for (size_t i = 0; i < n; ++i) bad |= !(std::fabs(seeds[i]) <= std::numeric_limits<float>::max());
+  if (!bad) return;
   for (size_t i = 0; i < n; ++i)
     if (!std::isfinite(seeds[i])) {
       const size_t frame = i / c.raw_dim;

@@ -331,10 +331,11 @@ size_t ForecastEngine::bytes() const {
 
 void ForecastEngine::normalize(const float* raw, float* out) const {
   const Normalizer& n = m_.norm;
-  for (size_t j = 0; j < n.dims.size(); ++j) {
-    const int d = n.dims[j];
-    out[j] = (raw[d] - n.mean[d]) / n.std[d];
-  }
+  const size_t dims = n.dims.size();
+  // Gathered first, then one contiguous pass the compiler can vectorize: the same
+  // subtraction and division per element.
+  for (size_t j = 0; j < dims; ++j) out[j] = raw[n.dims[j]];
+  for (size_t j = 0; j < dims; ++j) out[j] = (out[j] - n.used_mean[j]) / n.used_std[j];
 }
 
 void ForecastEngine::denormalize(const float* x, float* raw) const {

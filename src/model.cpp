@@ -492,6 +492,8 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
       fail(path, "tensor 'norm.std': element " + std::to_string(dims[i]) +
                      " (a used dim) must be a positive normal float, got " + float_text(s));
     norm.dims.push_back(static_cast<int>(dims[i]));
+    norm.used_mean.push_back(norm.mean[static_cast<size_t>(dims[i])]);
+    norm.used_std.push_back(s);
   }
   return std::make_shared<const Model>(std::move(impl));
 }

@@ -29,8 +29,9 @@ struct ConvEncoder {
 };
 
 struct Normalizer {
-  std::vector<float> mean, std;  // raw_dim
-  std::vector<int> dims;         // input_dim indices into the raw vector, increasing
+  std::vector<float> mean, std;            // raw_dim
+  std::vector<int> dims;                   // input_dim indices into the raw vector, increasing
+  std::vector<float> used_mean, used_std;  // mean and std at dims, in order: read contiguously
 };
 
 struct Model::Impl {
