@@ -30,6 +30,7 @@
 #include <immintrin.h>
 #endif
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iterator>
@@ -249,10 +250,12 @@ void bm_engine_conv(benchmark::State& state, ConvShape s, const cm::kernels::Pac
   set_flops(state, o.m, s.out_c, s.patch());
 }
 
-// One block of batch-1 steps after the first, as ForecastEngine runs it, back to back: the
-// block's new conv2 and conv3 rows (M = block x out_w), the folded short FC and fc2 (M =
-// block). Each stage's mean time is a counter: compared with the same products timed alone,
-// it shows what the others' weights, streamed in between, cost each one.
+// One block of batch-1 steps after the first, back to back with ForecastEngine's shapes and
+// weights: the block's new conv2 and conv3 rows (M = block x out_w), the folded short FC
+// (accumulating onto fc1's z_long part, leaky ReLU fused; its features contiguous here, row
+// pieces in the engine) and fc2 (M = block). Each stage's mean time is a counter: compared
+// with the same products timed alone, it shows what the others' weights, streamed in
+// between, cost each one.
 void bm_short_block(benchmark::State& state, std::shared_ptr<const cm::Model> model, int block, int threads) {
   const cm::Model::Impl& m = model->impl();
   const cm::ConvEncoder& enc = m.short_encoder;
@@ -261,20 +264,23 @@ void bm_short_block(benchmark::State& state, std::shared_ptr<const cm::Model> mo
   c3.m = block * enc.conv[2].out_w;
   const cm::DenseLayer& fc2 = m.decoder_fc2;
   const std::vector<float> features = cm::testing::random_floats(static_cast<size_t>(block) * m.short_fc1.in, 3);
-  std::vector<float> h(static_cast<size_t>(block) * m.short_fc1.out), x(static_cast<size_t>(block) * fc2.out);
+  const std::vector<float> base = cm::testing::random_floats(static_cast<size_t>(block) * m.short_fc1.out, 4);
+  std::vector<float> h(base.size()), x(static_cast<size_t>(block) * fc2.out);
+  const float slope = m.config.leaky_slope;
   cm::WorkerPool pool(threads);
   using Clock = std::chrono::steady_clock;
   double seconds[4] = {};
   for (auto _ : state) {
     const Clock::time_point t0 = Clock::now();
     cm::parallel_packed_gemm_rows(&pool, c2.m, c2.pieces.data(), enc.conv[1].kernel_t, enc.conv_weight[1],
-                                  c2.c_rows.data(), false, {nullptr, true, 0.2f});
+                                  c2.c_rows.data(), false, {nullptr, true, slope});
     const Clock::time_point t1 = Clock::now();
     cm::parallel_packed_gemm_rows(&pool, c3.m, c3.pieces.data(), enc.conv[2].kernel_t, enc.conv_weight[2],
-                                  c3.c_rows.data(), false, {nullptr, true, 0.2f});
+                                  c3.c_rows.data(), false, {nullptr, true, slope});
     const Clock::time_point t2 = Clock::now();
+    std::copy(base.begin(), base.end(), h.begin());  // the engine starts each block from fc1's z_long part
     cm::parallel_packed_gemm(&pool, block, features.data(), m.short_fc1.in, m.short_fc1.weight, h.data(),
-                             m.short_fc1.out, false, {nullptr, true, 0.2f});
+                             m.short_fc1.out, /*accumulate=*/true, {nullptr, true, slope});
     const Clock::time_point t3 = Clock::now();
     cm::parallel_packed_gemm(&pool, block, h.data(), fc2.in, fc2.weight, x.data(), fc2.out, false,
                              {fc2.bias.data(), false, 0.f});

@@ -315,7 +315,7 @@ ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPo
       short_(model.short_encoder, model.config.leaky_slope, max_batch, block_, team) {
   const Config& c = m_.config;
   const size_t b = static_cast<size_t>(max_batch);
-  z_long_.resize(b * std::max(m_.long_encoder.fc.out, m_.long_fc1.out));
+  z_long_.resize(b * m_.long_encoder.fc.out);
   z_short_.resize(block_ * b * c.hidden);
   decoder_base_.resize(b * c.decoder_hidden);
   decoder_h_.resize(block_ * b * c.decoder_hidden);
@@ -355,10 +355,7 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
   starts_[0] = first_frame;
   const bool folded = m_.short_fc1.in > 0;
   if (m_.long_fc1.in > 0) {  // straight from the long encoder's features (z_long is never formed)
-    long_.encode(frames_, starts_.data(), 1, batch, m_.long_fc1, z_long_.data());
-    for (int b = 0; b < batch; ++b)
-      std::memcpy(decoder_base_.data() + static_cast<size_t>(b) * dec,
-                  z_long_.data() + static_cast<size_t>(b) * m_.long_fc1.out, sizeof(float) * dec);
+    long_.encode(frames_, starts_.data(), 1, batch, m_.long_fc1, decoder_base_.data());
   } else {  // z_long (and the class logits past `hidden`), then fc1's z_long half
     long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
     const int zl = m_.long_encoder.fc.out;

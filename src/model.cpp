@@ -285,18 +285,18 @@ void pack_encoder(const SafetensorsFile& f, const std::string& prefix, int fc_ou
 // multiply-adds (CMU: 0.27 G short, 0.81 G long; H3.6M: 0.70 G, 1.64 G).
 constexpr int64_t kMaxFoldMultiplyAdds = int64_t{4} << 30;
 
-// The first `cols` columns of the packed `fc` (features x fc.out) times `half`
-// (cols x dec, packed), in double and rounded once, followed by fc's next `extra` columns as
-// they are: a features x (dec + extra) row-major matrix. A block of feature rows at a time,
-// read in place from the packed layer, so the double temporaries stay at 2 x 256 rows
-// (whole-matrix copies would add tens of MiB to the loader's peak memory).
+// The first `cols` columns of the packed `fc` (features x fc.out) times `half` (cols x dec,
+// row-major), in double and rounded once: a features x dec row-major matrix. A block of
+// feature rows at a time, read in place from the packed layer, so the temporaries of
+// `fc`'s side stay at 2 x 256 rows (whole-matrix double copies would add tens of MiB to the
+// loader's peak memory).
 std::vector<float> fold_columns(const kernels::PackedMatrix& fc, int64_t cols, const std::vector<double>& half,
-                                int64_t dec, int64_t extra) {
-  const int64_t features = fc.k, out = dec + extra;
+                                int64_t dec) {
+  const int64_t features = fc.k;
   const auto w = [&fc](int64_t k, int64_t n) {
     return fc.values[(n / kernels::kPanel * fc.k + k) * kernels::kPanel + n % kernels::kPanel];
   };
-  std::vector<float> folded(static_cast<size_t>(features * out));
+  std::vector<float> folded(static_cast<size_t>(features * dec));
   const int64_t kRows = std::min<int64_t>(256, features);
   std::vector<double> a(static_cast<size_t>(kRows * cols)), product(static_cast<size_t>(kRows * dec));
   for (int64_t i0 = 0; i0 < features; i0 += kRows) {
@@ -305,11 +305,8 @@ std::vector<float> fold_columns(const kernels::PackedMatrix& fc, int64_t cols, c
       for (int64_t j = 0; j < cols; ++j) a[static_cast<size_t>(i * cols + j)] = w(i0 + i, j);
     kernels::gemm_f64(static_cast<int>(rows), static_cast<int>(dec), static_cast<int>(cols), a.data(), half.data(),
                       product.data());
-    for (int64_t i = 0; i < rows; ++i) {
-      float* row = folded.data() + static_cast<size_t>((i0 + i) * out);
-      for (int64_t o = 0; o < dec; ++o) row[o] = static_cast<float>(product[static_cast<size_t>(i * dec + o)]);
-      for (int64_t k = 0; k < extra; ++k) row[dec + k] = w(i0 + i, cols + k);
-    }
+    for (int64_t i = 0; i < rows * dec; ++i)
+      folded[static_cast<size_t>(i0 * dec + i)] = static_cast<float>(product[static_cast<size_t>(i)]);
   }
   return folded;
 }
@@ -334,7 +331,7 @@ void fold_short_fc_into_fc1(Model::Impl* m) {
   const std::vector<double> b = unpack_f64(half.weight);
   m->short_fc1.in = fc.in;
   m->short_fc1.out = half.out;
-  m->short_fc1.weight = kernels::pack_b(fold_columns(fc.weight, hidden, b, dec, 0).data(), fc.in, half.out);
+  m->short_fc1.weight = kernels::pack_b(fold_columns(fc.weight, hidden, b, dec).data(), fc.in, half.out);
   m->fc1_folded_bias.resize(static_cast<size_t>(dec));
   for (int64_t o = 0; o < dec; ++o) {
     double sum = m->decoder_fc1_long.bias[static_cast<size_t>(o)];
@@ -344,31 +341,31 @@ void fold_short_fc_into_fc1(Model::Impl* m) {
   }
 }
 
-// long.fc's z_long columns then fc1's z_long half, likewise, with the class logits' columns
-// after them (Model::Impl::long_fc1). Runs after fold_short_fc_into_fc1, whose bias it
-// takes over.
+// long.fc's z_long columns then fc1's z_long half, likewise (Model::Impl::long_fc1), with
+// every bias of fc1's pre-activation in its own: fc1's, long.fc's, and short.fc's where
+// fold_short_fc_into_fc1 (which runs first) took short.fc in. The class logits' columns
+// are left out: a forecast never reads them (classification runs long.fc itself).
 void fold_long_fc_into_fc1(Model::Impl* m) {
   const DenseLayer& fc = m->long_encoder.fc;
   const DenseLayer& half = m->decoder_fc1_long;
-  const int64_t features = fc.in, hidden = half.in, dec = half.out, classes = fc.out - hidden;
-  if (features * (dec + classes) >= features * fc.out + hidden * dec) return;
+  const int64_t features = fc.in, hidden = half.in, dec = half.out;
+  if (features * dec >= features * fc.out + hidden * dec) return;
   if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
   kernels::use_single_threaded_blas();
   const std::vector<double> b = unpack_f64(half.weight);
   DenseLayer& f = m->long_fc1;
   f.in = fc.in;
-  f.out = static_cast<int>(dec + classes);
-  f.weight = kernels::pack_b(fold_columns(fc.weight, hidden, b, dec, classes).data(), f.in, f.out);
-  f.bias.resize(static_cast<size_t>(f.out));
-  const bool short_folded = m->short_fc1.in > 0;
-  for (int64_t o = 0; o < dec; ++o) {
-    // fc1.bias + short.fc.bias * fc1's z_short half (when folded) + long.fc.bias * z_long half.
-    double sum = short_folded ? m->fc1_folded_bias[static_cast<size_t>(o)] : half.bias[static_cast<size_t>(o)];
-    for (int64_t j = 0; j < hidden; ++j)
-      sum += static_cast<double>(fc.bias[static_cast<size_t>(j)]) * b[static_cast<size_t>(j * dec + o)];
-    f.bias[static_cast<size_t>(o)] = static_cast<float>(sum);
-  }
-  for (int64_t k = 0; k < classes; ++k) f.bias[static_cast<size_t>(dec + k)] = fc.bias[static_cast<size_t>(hidden + k)];
+  f.out = static_cast<int>(dec);
+  f.weight = kernels::pack_b(fold_columns(fc.weight, hidden, b, dec).data(), f.in, f.out);
+  // Summed in double and rounded once.
+  std::vector<double> bias(half.bias.begin(), half.bias.end());
+  const auto add_product = [&bias, dec](const std::vector<float>& x, const std::vector<double>& w) {
+    for (size_t j = 0; j < x.size(); ++j)
+      for (int64_t o = 0; o < dec; ++o) bias[static_cast<size_t>(o)] += static_cast<double>(x[j]) * w[j * dec + o];
+  };
+  add_product(std::vector<float>(fc.bias.begin(), fc.bias.begin() + hidden), b);
+  if (m->short_fc1.in > 0) add_product(m->short_encoder.fc.bias, unpack_f64(m->decoder_fc1_short.weight));
+  f.bias.assign(bias.begin(), bias.end());
 }
 
 int64_t encoder_macs(const ConvEncoder& e) {

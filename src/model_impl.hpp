@@ -53,12 +53,12 @@ struct Model::Impl {
   // Folded in double at load time; empty (short_fc1.in == 0) when folding would cost more.
   DenseLayer short_fc1;                // short features x decoder_hidden, no bias
   std::vector<float> fc1_folded_bias;  // fc1.bias + short.fc.bias * fc1's z_short half
-  // The same on the long side, once per forecast: its first decoder_hidden columns are
-  // long.fc's z_long columns times fc1's z_long half, the class logits' columns follow as
-  // they are, so one GEMM over the long encoder's features gives fc1's z_long part with every
-  // bias in it (fc1's, long.fc's, and short.fc's where that is folded) and the logits; z_long
-  // itself is never formed. Empty (long_fc1.in == 0) when folding would cost more.
-  DenseLayer long_fc1;  // long features x (decoder_hidden + classes)
+  // The same on the long side, once per forecast: long.fc's z_long columns times fc1's z_long
+  // half, with every bias of fc1's pre-activation folded in (fc1's, long.fc's, and short.fc's
+  // where that is folded), so one GEMM over the long encoder's features gives fc1's z_long
+  // part and z_long itself is never formed. No class-logit columns: classification runs
+  // long_encoder.fc. Empty (long_fc1.in == 0) when folding would cost more.
+  DenseLayer long_fc1;  // long features x decoder_hidden
   Normalizer norm;
 };
 

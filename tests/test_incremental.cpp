@@ -110,6 +110,9 @@ TEST(Incremental, EqualsPlainPathForOtherGeometries) {
       // 10 features x 64 > 10 x 8 + 8 x 64 multiply-adds: short.fc stays apart from fc1.
       // Diverges like the one above (|x| > 100 by frame 70).
       {"valid, decoder too wide to fold", {{"decoder_hidden", 64}}, 33},
+      // Each fold alone (the other would cost more multiply-adds than it saves).
+      {"valid, short fold only", {{"decoder_hidden", 20}}},
+      {"valid, long fold only", {{"decoder_hidden", 20}, {"long_frames", 20}, {"window", 40}}},
   };
   for (const Case& c : cases) {
     nlohmann::json config = testing::small_config(c.patch.value("padding", "valid") == "same");
@@ -131,29 +134,60 @@ TEST(Incremental, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
   EXPECT_EQ(wide->impl().short_fc1.in, 0);
 }
 
-TEST(Incremental, FoldsLongFcIntoDecoderFc1WithTheClassLogitsKeptAsTheyAre) {
+// fc1's pre-activation from the long encoder's features f, both ways, in double: through
+// long.fc and fc1's z_long half with every bias (short.fc's too when short.fc is folded,
+// since the engine then adds it nowhere else), and through the folded long_fc1.
+void expect_long_fold_matches_layers(const Model::Impl& m, const char* what) {
+  const DenseLayer &fc = m.long_encoder.fc, &half = m.decoder_fc1_long, &folded = m.long_fc1;
+  ASSERT_EQ(folded.in, fc.in) << what;
+  ASSERT_EQ(folded.out, half.out) << what;
+  const std::vector<float> w = kernels::unpack_b(fc.weight), w1 = kernels::unpack_b(half.weight),
+                           wf = kernels::unpack_b(folded.weight);
+  const std::vector<float> f = testing::random_floats(static_cast<size_t>(fc.in), 11, -1.f, 1.f);
+  const int hidden = half.in, dec = half.out;
+  std::vector<double> z(static_cast<size_t>(hidden)), want(half.bias.begin(), half.bias.end());
+  for (int j = 0; j < hidden; ++j) {
+    z[j] = fc.bias[j];
+    for (int i = 0; i < fc.in; ++i) z[j] += static_cast<double>(f[i]) * w[static_cast<size_t>(i) * fc.out + j];
+  }
+  for (int o = 0; o < dec; ++o)
+    for (int j = 0; j < hidden; ++j) want[o] += z[j] * w1[static_cast<size_t>(j) * dec + o];
+  if (m.short_fc1.in > 0) {
+    const std::vector<float> ws = kernels::unpack_b(m.decoder_fc1_short.weight);
+    for (int o = 0; o < dec; ++o)
+      for (int j = 0; j < hidden; ++j)
+        want[o] += static_cast<double>(m.short_encoder.fc.bias[j]) * ws[static_cast<size_t>(j) * dec + o];
+  }
+  for (int o = 0; o < dec; ++o) {
+    double got = folded.bias[o];
+    for (int i = 0; i < fc.in; ++i) got += static_cast<double>(f[i]) * wf[static_cast<size_t>(i) * dec + o];
+    EXPECT_NEAR(got, want[o], 1e-5 * (1.0 + std::abs(want[o]))) << what << ", output " << o;
+  }
+}
+
+TEST(Incremental, FoldsLongFcIntoDecoderFc1WithEveryBiasOnlyWhereThatSavesWork) {
   testing::TempDir dir;
+  // small_config: 30 long and 10 short features, hidden 8, 2 classes. A fold saves work when
+  // features x dec < features x (hidden [+ classes]) + hidden x dec.
   nlohmann::json config = testing::small_config(false);
-  config["decoder_hidden"] = 6;
-  const auto narrow = load_json_model(config, dir);
-  const Model::Impl& m = narrow->impl();
-  const DenseLayer& fc = m.long_encoder.fc;
-  const int hidden = m.config.hidden, dec = 6, classes = fc.out - hidden;
-  ASSERT_EQ(m.long_fc1.in, fc.in);
-  ASSERT_EQ(m.long_fc1.out, dec + classes);
-  // The logits' columns and biases are long.fc's own, so the recognized action keeps its bits.
-  const std::vector<float> folded = kernels::unpack_b(m.long_fc1.weight), original = kernels::unpack_b(fc.weight);
-  for (int i = 0; i < fc.in; ++i)
-    for (int k = 0; k < classes; ++k)
-      ASSERT_EQ(folded[static_cast<size_t>(i) * m.long_fc1.out + dec + k],
-                original[static_cast<size_t>(i) * fc.out + hidden + k]);
-  for (int k = 0; k < classes; ++k) EXPECT_EQ(m.long_fc1.bias[dec + k], fc.bias[hidden + k]);
-  // 30 long features: folded, 30 x (6 + 2) < 30 x (8 + 2) + 8 x 6 multiply-adds; with a wide
-  // decoder 30 x (64 + 2) > 30 x 10 + 8 x 64, so the two layers stay apart.
-  EXPECT_EQ(fc.in, 30);
-  config["decoder_hidden"] = 64;
-  const auto wide = load_json_model(config, dir);
-  EXPECT_EQ(wide->impl().long_fc1.in, 0);
+  config["decoder_hidden"] = 6;  // both fold
+  const auto both = load_json_model(config, dir);
+  EXPECT_GT(both->impl().short_fc1.in, 0);
+  expect_long_fold_matches_layers(both->impl(), "both folded");
+  config["decoder_hidden"] = 20;  // short only: 30 x 20 > 30 x 10 + 8 x 20
+  const auto short_only = load_json_model(config, dir);
+  EXPECT_GT(short_only->impl().short_fc1.in, 0);
+  EXPECT_EQ(short_only->impl().long_fc1.in, 0);
+  config["long_frames"] = 20;  // 10 long features, 25 short ones over a 40-frame window
+  config["window"] = 40;
+  const auto long_only = load_json_model(config, dir);
+  EXPECT_EQ(long_only->impl().short_fc1.in, 0);
+  expect_long_fold_matches_layers(long_only->impl(), "long folded only");
+  config = testing::small_config(false);
+  config["decoder_hidden"] = 64;  // neither
+  const auto neither = load_json_model(config, dir);
+  EXPECT_EQ(neither->impl().short_fc1.in, 0);
+  EXPECT_EQ(neither->impl().long_fc1.in, 0);
 }
 
 TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
