@@ -39,6 +39,13 @@ FIVE = ("basketball", "jumping", "running", "soccer", "walking")
 
 RAW_DIM = 117
 STD_EPS = 1e-4
+
+# Left/right joints of the CMU skeleton (../shared/data/skeletons.json, "cmu"): the legs are
+# joints 1-6 and 7-12, the arms 20-28 and 29-37; the root (0), spine, neck and head (13-19)
+# are their own mirror images. x is the body's left-right axis (the hips sit at x = +-113..116).
+CMU_MIRROR_JOINT = tuple(
+    j + 6 if 1 <= j <= 6 else j - 6 if 7 <= j <= 12 else j + 9 if 20 <= j <= 28 else j - 9 if 29 <= j <= 37 else j
+    for j in range(38))
 WINDOW = 75  # seed 50 + target 25
 
 
@@ -58,6 +65,24 @@ def read_raw(path: str) -> np.ndarray:
     if a.shape[1] != RAW_DIM:
         raise ValueError(f"{path}: {a.shape[1]} values per frame, expected {RAW_DIM}")
     return a
+
+
+def mirror_raw(raw: np.ndarray) -> np.ndarray:
+    """The motion reflected through the x = 0 plane (M = diag(-1, 1, 1)), raw CMU frames
+    [..., 117] -> [..., 117]. A reflected rotation M R M is the rotation by the same angle
+    about -M k, so an exp-map (a, b, c) becomes (a, -b, -c); each joint takes its mirror
+    joint's rotation, and the root position's x changes sign. With the row-vector forward
+    kinematics of skeletons.json this gives, joint for joint, the reflected global rotations
+    (tools/test_train.py checks it); bone lengths follow the mirrored side's."""
+    if raw.shape[-1] != RAW_DIM:
+        raise ValueError(f"mirror_raw: {raw.shape[-1]} values per frame, expected {RAW_DIM}")
+    out = np.empty_like(raw)
+    out[..., 0] = -raw[..., 0]
+    out[..., 1:3] = raw[..., 1:3]
+    flip = np.array([1.0, -1.0, -1.0], dtype=raw.dtype)
+    for i, j in enumerate(CMU_MIRROR_JOINT):
+        out[..., 3 + 3 * i:6 + 3 * i] = raw[..., 3 + 3 * j:6 + 3 * j] * flip
+    return out
 
 
 def subsample(raw: np.ndarray) -> np.ndarray:
@@ -106,10 +131,12 @@ class Dataset:
         return WindowSampler(self, seed)
 
 
-def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1) -> Dataset:
+def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirror: bool = False) -> Dataset:
     """phases=2 also keeps each training file's odd rows (raw[1::2]) as a second sequence:
     the same motion at the same frame rate, sampled half a frame later (augmentation; the
-    original uses the even rows only). Statistics are over all raw frames either way."""
+    original uses the even rows only). mirror=True adds each sequence's left-right
+    reflection (mirror_raw) as one more sequence of the same action. Statistics are over
+    the original raw frames either way."""
     if phases not in (1, 2):
         raise ValueError(f"phases must be 1 or 2, got {phases}")
     raws, files = {}, {}
@@ -122,7 +149,8 @@ def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1) -> Da
         raise FileNotFoundError(f"no training data under {root}/train")
     allraw = np.concatenate([r for a in raws for r in raws[a]], axis=0)
     stats = compute_stats(allraw)
-    train = {a: [stats.normalize(r[p::2]) for r in raws[a] for p in range(phases)] for a in raws}
+    variants = (lambda r: r, mirror_raw) if mirror else (lambda r: r,)
+    train = {a: [stats.normalize(v(r)[p::2]) for r in raws[a] for p in range(phases) for v in variants] for a in raws}
     return Dataset(root=root, stats=stats, train=train, train_files=files,
                    raw_train_frames=int(allraw.shape[0]))
 

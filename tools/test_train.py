@@ -95,3 +95,68 @@ def test_xavier_init_draws_glorot_uniform_weights_with_the_kernel_area_and_zero_
     assert torch.count_nonzero(fc.bias).item() == 0
     assert train.parse([]).init == "pytorch"
     assert train.parse(["--init", "xavier"]).init == "xavier"
+
+
+def test_raw_weight_scales_each_angle_dims_error_by_its_variance_and_keeps_the_root_at_one():
+    import numpy as np
+    # Used raw dims: 0 and 4 (root), then three angles with std 1, 2, 3 (variances 1, 4, 9).
+    stats = SimpleNamespace(dims_to_use=np.array([0, 4, 6, 9, 12]), std=np.array(
+        [5.0, 1, 1, 1, 7.0, 1, 1.0, 1, 1, 2.0, 1, 1, 3.0]))
+    plain = train.dim_weights(stats, 0.0)
+    assert torch.equal(plain, torch.ones(5))
+    raw = train.dim_weights(stats, 1.0)
+    # Before the mean-1 scaling: root 1, 1; angles var / mean var (14/3) = 3/14, 12/14, 27/14.
+    expect = np.array([1, 1, 3 / 14, 12 / 14, 27 / 14])
+    assert np.allclose(raw.numpy(), expect / expect.mean(), rtol=1e-6)
+    assert math.isclose(raw.mean().item(), 1.0, rel_tol=1e-6)
+    half = train.dim_weights(stats, 0.5)
+    mixed = 0.5 + 0.5 * expect
+    assert np.allclose(half.numpy(), mixed / mixed.mean(), rtol=1e-6)
+    assert train.parse(["--raw-weight", "0.5"]).raw_weight == 0.5 and train.parse([]).raw_weight == 0.0
+
+
+def test_mirror_reflects_every_joints_global_rotation_through_the_x_plane():
+    import json
+    import numpy as np
+    import data as D
+    import eval as E
+    skel = json.load(open(os.path.join(os.path.dirname(D.DEFAULT_ROOT), "skeletons.json")))["cmu"]
+    parent, m = skel["parent"], D.CMU_MIRROR_JOINT
+    assert sorted(m) == list(range(38)) and all(m[m[j]] == j for j in range(38))
+    # The map is a symmetry of the tree: a joint's mirror hangs from its parent's mirror.
+    assert all(parent[m[j]] == (m[parent[j]] if parent[j] >= 0 else -1) for j in range(38))
+
+    def global_rotations(raw):
+        R = [None] * 38
+        for i in range(38):
+            local = E.expmap2rotmat(raw[3 + 3 * i:6 + 3 * i])
+            R[i] = local if parent[i] < 0 else local @ R[parent[i]]  # row vectors: R_i = rot(r_i) . R_q
+        return R
+
+    rng = np.random.default_rng(7)
+    raw = rng.normal(0, 0.8, D.RAW_DIM)
+    mir = D.mirror_raw(raw)
+    M = np.diag([-1.0, 1.0, 1.0])
+    R, Rm = global_rotations(raw), global_rotations(mir)
+    for i in range(38):
+        assert np.allclose(Rm[m[i]], M @ R[i] @ M, atol=1e-12), i
+    assert mir[0] == -raw[0] and np.array_equal(mir[1:3], raw[1:3])
+    assert np.array_equal(D.mirror_raw(mir), raw)  # a reflection twice is the identity
+
+
+def test_mirror_adds_each_files_reflection_as_a_sequence_of_the_same_action(tmp_path):
+    import numpy as np
+    import data as D
+    rng = np.random.default_rng(3)
+    for a, n in (("walking", 2), ("running", 1)):
+        os.makedirs(tmp_path / "train" / a)
+        for k in range(n):
+            np.savetxt(tmp_path / "train" / a / f"{a}_{k + 1}.txt", rng.normal(0, 1, (200, D.RAW_DIM)), delimiter=",")
+    plain = D.load_train(str(tmp_path))
+    mirrored = D.load_train(str(tmp_path), mirror=True)
+    assert [len(plain.train[a]) for a in ("walking", "running")] == [2, 1]
+    assert [len(mirrored.train[a]) for a in ("walking", "running")] == [4, 2]
+    assert np.array_equal(mirrored.stats.mean, plain.stats.mean)  # statistics of the original frames
+    raw = D.read_raw(str(tmp_path / "train" / "walking" / "walking_2.txt"))
+    assert np.allclose(mirrored.train["walking"][2], plain.train["walking"][1])
+    assert np.allclose(mirrored.train["walking"][3], plain.stats.normalize(D.mirror_raw(raw)[::2]))

@@ -124,6 +124,22 @@ def xavier_init(module: nn.Module) -> int:
     return n
 
 
+def dim_weights(stats, alpha: float) -> torch.Tensor:
+    """Per-dim weights of the squared error, mean 1. alpha = 0: the original's MSE of
+    normalized values, which weighs a dim that barely moves (std 0.004 rad) like one that
+    swings (0.5 rad). alpha = 1: proportional to std^2, i.e. the squared error in raw
+    exp-map space, which is what the protocol's Euler error follows. The protocol zeroes
+    raw dims 0..5 (root position and orientation) and raw position units are not radians,
+    so those dims keep weight 1 relative to the mean of the others: they still matter as
+    the next window's input."""
+    d = np.asarray(stats.dims_to_use)
+    var = np.asarray(stats.std, np.float64)[d] ** 2
+    angles = d >= 6
+    raw = np.where(angles, var / var[angles].mean(), 1.0)
+    w = (1.0 - alpha) + alpha * raw
+    return torch.tensor(w / w.mean(), dtype=torch.float32)
+
+
 def l2_penalty(module: nn.Module, coef: float, on: str = "weights"):
     params = [p for n, p in module.named_parameters() if p.requires_grad
               and (on == "all" or not n.endswith("bias"))]
@@ -184,6 +200,12 @@ def parse(argv=None):
     ap.add_argument("--adversarial", action=argparse.BooleanOptionalAction, default=True)
     ap.add_argument("--adv-weight", type=float, default=0.01)
     ap.add_argument("--cls-weight", type=float, default=0.1)
+    ap.add_argument("--raw-weight", type=float, default=0.0,
+                    help="alpha in [0, 1]: weight each dim's squared error by (1 - alpha) + alpha * "
+                         "std^2 / mean std^2 (raw-space error, what the protocol measures); 0 = the "
+                         "original's plain MSE of normalized values (dim_weights())")
+    ap.add_argument("--mirror", action="store_true",
+                    help="also train on every file's left-right reflection (data.mirror_raw)")
     ap.add_argument("--phases", type=int, choices=(1, 2), default=1,
                     help="2: also train on every file's odd rows (augmentation, not in the original)")
     ap.add_argument("--seed", type=int, default=0)
@@ -223,9 +245,12 @@ def main(argv=None):
         saved.setdefault("init_from", None)
         saved.setdefault("phases", 1)
         saved.setdefault("init", "pytorch")
+        saved.setdefault("raw_weight", 0.0)
+        saved.setdefault("mirror", False)
         saved.setdefault("val_windows", 8)  # best_val is only comparable with the same windows
         for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
-                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init"):
+                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init",
+                  "raw_weight", "mirror"):
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -235,10 +260,13 @@ def main(argv=None):
     np.random.seed(args.seed)
     torch.manual_seed(args.seed)
 
-    ds = D.load_train(args.data, phases=args.phases)
+    ds = D.load_train(args.data, phases=args.phases, mirror=args.mirror)
     st = ds.stats
     cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, classes=list(D.ACTIONS), padding="valid",
                  dataset="cmu")
+    if not 0.0 <= args.raw_weight <= 1.0:
+        raise SystemExit(f"train.py: --raw-weight {args.raw_weight}: must be in [0, 1]")
+    err_w = dim_weights(st, args.raw_weight)
     model = ConvSeq2Seq(cfg)
     if args.init == "xavier":
         xavier_init(model)
@@ -360,7 +388,7 @@ def main(argv=None):
         xb, yb = sampler.batch(args.batch)
         x, y = torch.from_numpy(xb), torch.from_numpy(yb)
         pred, logits = model(x[:, :SEED_LEN], HORIZON, targets=x[:, SEED_LEN:], eta=args.eta)
-        mse = F.mse_loss(pred, x[:, SEED_LEN:])
+        mse = ((pred - x[:, SEED_LEN:]) ** 2 * err_w).mean() if args.raw_weight else F.mse_loss(pred, x[:, SEED_LEN:])
         l2 = l2_penalty(model, args.l2, args.l2_on)
         loss = mse + l2
         if args.cls_weight > 0:
