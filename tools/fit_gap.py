@@ -1,0 +1,67 @@
+"""How much better a model fits its training takes than other takes of the same actions.
+
+Prints the normalized mean squared error over the 25 predicted frames (eval mode, predictions
+fed back, no window mixing: the test-time forecast) on random training windows, on windows of
+test/walking_extra and train/walking_extra (not trained on), and on every third window start
+of each of the five actions' test files. docs/TRAINING.md quotes it for the shipped model:
+
+    tools/.venv/bin/python tools/fit_gap.py --model weights/cmu.safetensors
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import data as D  # noqa: E402
+import export as X  # noqa: E402
+
+SEED_LEN, HORIZON = 50, 25
+
+
+def forecast_mse(model, windows: np.ndarray) -> float:
+    with torch.no_grad():
+        pred, _ = model(torch.from_numpy(windows[:, :SEED_LEN]), HORIZON)
+    return float(((pred.numpy() - windows[:, SEED_LEN:]) ** 2).mean())
+
+
+def folder_windows(root: str, split: str, action: str, stats, n: int, rng) -> np.ndarray:
+    seqs = [stats.normalize(D.subsample(D.read_raw(f))).astype(np.float32) for f in D.list_files(root, split, action)]
+    seqs = [s for s in seqs if len(s) >= D.WINDOW]
+    out = []
+    for _ in range(n):
+        s = seqs[rng.integers(len(seqs))]
+        st = rng.integers(0, len(s) - D.WINDOW + 1)
+        out.append(s[st:st + D.WINDOW])
+    return np.stack(out)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", required=True, help="format-v1 safetensors")
+    ap.add_argument("--data", default=D.DEFAULT_ROOT)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    model, _, _ = X.load(args.model)
+    model.eval()
+    ds = D.load_train(args.data)
+    st = ds.stats
+    sampler = ds.sampler(123)
+    print(f"training windows (512)          {np.mean([forecast_mse(model, sampler.batch(64)[0]) for _ in range(8)]):.3f}")
+    rng = np.random.default_rng(0)
+    for split in ("test", "train"):
+        w = folder_windows(args.data, split, "walking_extra", st, 512, rng)
+        print(f"{split}/walking_extra (512)       {forecast_mse(model, w):.3f}")
+    for a in D.FIVE:
+        seq = D.load_test_sequence(args.data, a, st).astype(np.float32)
+        w = np.stack([seq[s:s + D.WINDOW] for s in range(0, len(seq) - D.WINDOW + 1, 3)])
+        print(f"test/{a} ({len(w)} windows){'':{max(1, 14 - len(a) - len(str(len(w))))}s}{forecast_mse(model, w):.3f}")
+
+
+if __name__ == "__main__":
+    main()
