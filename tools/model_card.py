@@ -3,10 +3,16 @@
     build/motionpred eval -m weights/cmu.safetensors -d ../shared/data/cmu_mocap --json > /tmp/eval8.json
     build/motionpred eval -m weights/cmu.safetensors -d ../shared/data/cmu_mocap --windows 64 --json > /tmp/eval64.json
     python3 tools/model_card.py --weights weights/cmu.safetensors --eval /tmp/eval8.json \
-        --eval64 /tmp/eval64.json --status tools/runs/cmu/status.json --log tools/runs/cmu/train.log
+        --eval64 /tmp/eval64.json --provenance weights/provenance.json
 
 Every figure in the card comes from those files (the eval JSON is what `motionpred eval`
-prints); nothing is typed in by hand. Standard library only.
+prints; weights/provenance.json lists the training stages); nothing is typed in by hand.
+A stage is made from a train.py run's own files:
+
+    python3 tools/model_card.py stage --status RUN/status.json --log RUN/train.log \
+        --title "..." --exported-step N [--init-sha256 SHA] > stage.json
+
+Standard library only.
 """
 from __future__ import annotations
 
@@ -18,6 +24,7 @@ import os
 import platform
 import re
 import subprocess
+import sys
 
 PAPER = {  # SPEC section 4, "Ours" (ConvSeq2Seq), Euler error
     "basketball": [0.37, 0.62, 1.07, 1.18, None, 1.95],
@@ -87,18 +94,90 @@ def verdict(report):
     return "\n".join(lines)
 
 
+def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
+    """One training stage of weights/provenance.json, from a train.py run's status.json and
+    train.log: the exact arguments (the log's "start: {...}" line), steps, wall time,
+    validation history."""
+    status = json.load(open(status_path))
+    log = open(log_path).read().splitlines()
+    start = next(l for l in log if "start: {" in l)
+    a = ast.literal_eval(start.split("start: ", 1)[1])
+    flags = ["--no-adversarial" if not a["adversarial"] else "--adversarial"]
+    if a.get("init_from"):
+        flags.append(f"--init-from {a['init_from']}")
+    for key, flag, default in (("iters", "--iters", 20000), ("lr", "--lr", 5e-5), ("l2", "--l2", 0.001),
+                               ("l2_on", "--l2-on", "weights"), ("init", "--init", "pytorch"),
+                               ("phases", "--phases", 1), ("raw_weight", "--raw-weight", 0.0),
+                               ("cls_weight", "--cls-weight", None), ("seed", "--seed", None),
+                               ("threads", "--threads", None), ("val_every", "--val-every", 1000),
+                               ("val_windows", "--val-windows", 8)):
+        if key in a and a[key] != default:
+            flags.append(f"{flag} {a[key]}")
+    for key, flag in (("anneal", "--anneal"), ("mirror", "--mirror")):
+        if a.get(key):
+            flags.append(flag)
+    flags.append(f"--out {a['out']}")
+    stamps = [re.match(r"\[(.*?)\]", l).group(1) for l in (log[0], log[-1]) if l.startswith("[")]
+    return {
+        "title": title,
+        "command": "tools/.venv/bin/python tools/train.py " + " ".join(flags),
+        "init_from_sha256": init_sha,
+        "iters": status.get("iters"), "steps": status.get("step"), "exported_step": exported_step,
+        "elapsed_h": round(status.get("elapsed_s", 0) / 3600, 2),
+        "log_first": stamps[0] if stamps else "?", "log_last": stamps[-1] if stamps else "?",
+        "val_windows": a.get("val_windows", 8), "l2_on": a.get("l2_on"), "adversarial": a.get("adversarial"),
+        "cls_weight": a.get("cls_weight"), "mirror": bool(a.get("mirror")),
+        "val_history": [{"step": v["step"], "val": round(v["val"], 4)} for v in status.get("val_history", [])],
+    }
+
+
+def training_section(prov, cpu):
+    stages = prov["stages"]
+    out = []
+    for i, st in enumerate(stages):
+        windows = st.get("val_windows", 8)
+        has_ema = any("ema" in v for v in st["val_history"])
+        head = "| step | validation |" + (" EMA of the weights |" if has_ema else "") + "\n|---|---|" + (
+            "---|" if has_ema else "")
+        lines = "\n".join(f"| {v['step']} | {v['val']:.4f} |" + (f" {v['ema']:.4f} |" if "ema" in v else
+                                                                 (" - |" if has_ema else ""))
+                          for v in st["val_history"])
+        done = st["steps"] == st["iters"]
+        reached = (f"completed all {st['iters']:,} steps" if done else
+                   f"stopped at step {st['steps']:,} of {st['iters']:,}")
+        init = (f" (the weights of sha256 `{st['init_from_sha256'][:16]}…`, the previously shipped model)"
+                if st.get("init_from_sha256") else "")
+        out.append(f"""### Stage {i + 1}: {st['title']}
+
+- Command: `{st['command']}`{init}{(chr(10) + "  (" + st['note'] + ")") if st.get('note') else ""}
+- Iterations: {reached}; the weights passed on are those of step {st['exported_step']:,}
+  (`best.pt`: best validation).
+- Wall time: {st['elapsed_h']:.1f} h (log from {st['log_first']} to {st['log_last']}, pauses included), on {cpu}
+  (2 vCPUs, shared with builds).
+- Validation ({windows} windows per file):
+
+{head}
+{lines}
+""")
+    return "\n".join(out)
+
+
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "stage":
+        ap = argparse.ArgumentParser(prog="model_card.py stage")
+        ap.add_argument("--status", required=True, help="the run's status.json")
+        ap.add_argument("--log", required=True, help="the run's train.log")
+        ap.add_argument("--title", required=True)
+        ap.add_argument("--exported-step", type=int, required=True)
+        ap.add_argument("--init-sha256", help="sha256 of the format-v1 file the run started from")
+        a = ap.parse_args(sys.argv[2:])
+        print(json.dumps(stage_from_run(a.status, a.log, a.title, a.exported_step, a.init_sha256), indent=1))
+        return
     ap = argparse.ArgumentParser()
     ap.add_argument("--weights", default="weights/cmu.safetensors")
     ap.add_argument("--eval", required=True, help="motionpred eval --json output, 8 windows")
     ap.add_argument("--eval64", help="motionpred eval --windows 64 --json output")
-    ap.add_argument("--status", required=True, help="tools/runs/cmu/status.json")
-    ap.add_argument("--log", required=True, help="tools/runs/cmu/train.log")
-    ap.add_argument("--checkpoint-step", type=int, help="training step of the exported checkpoint")
-    ap.add_argument("--continued-status", help="status.json of a continuation run (train.py --init-from)")
-    ap.add_argument("--continued-log", help="train.log of that continuation run")
-    ap.add_argument("--shipped-from", default="best.pt",
-                    help="which checkpoint of the run was exported: best.pt (raw weights) or best_ema.pt")
+    ap.add_argument("--provenance", default="weights/provenance.json", help="the training stages")
     ap.add_argument("--out", default="weights/README.md")
     args = ap.parse_args()
 
@@ -107,61 +186,20 @@ def main():
     size = os.path.getsize(args.weights)
     report8 = json.load(open(args.eval))
     report64 = json.load(open(args.eval64)) if args.eval64 else None
-    status = json.load(open(args.status))
-    log = open(args.log).read().splitlines()
-    launches = [l for l in log if "train.py" in l or "resum" in l.lower()]
-    first_ts = re.match(r"\[(.*?)\]", log[0]).group(1) if log and log[0].startswith("[") else "?"
-    last_ts = re.match(r"\[(.*?)\]", log[-1]).group(1) if log and log[-1].startswith("[") else "?"
+    prov = json.load(open(args.provenance))
+    last = prov["stages"][-1]
     cpu = "?"
     try:
         cpu = [l.split(":", 1)[1].strip() for l in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
                if l.startswith("Model name")][0]
     except (OSError, IndexError):
         pass
-    vals = status.get("val_history", [])
-    # EMA validations are only in the log: "val step N: EMA(d) walking_extra mean X [...]".
-    ema_vals, ema_decay = {}, None
-    for l in log:
-        m = re.search(r"val step (\d+): EMA\(([0-9.]+)\) walking_extra(?: \(\d+ windows\))? mean ([0-9.]+)", l)
-        if m:
-            ema_vals[int(m.group(1))], ema_decay = float(m.group(3)), m.group(2)
-    if ema_vals:
-        val_head = f"| step | validation | EMA ({ema_decay}) of the weights |\n|---|---|---|"
-        val_lines = "\n".join(f"| {v['step']} | {v['val']:.4f} | "
-                              f"{ema_vals[v['step']]:.4f} |" if v["step"] in ema_vals else
-                              f"| {v['step']} | {v['val']:.4f} | - |" for v in vals)
-    else:
-        val_head = "| step | validation |\n|---|---|"
-        val_lines = "\n".join(f"| {v['step']} | {v['val']:.4f} |" for v in vals)
-    step = args.checkpoint_step or "?"
-    done = status.get("step") == status.get("iters")
-    reached = (f"the run completed all {status.get('iters')} steps" if done else
-               f"the run had reached step {status.get('step')} of {status.get('iters')} when it was stopped")
-    end = "."  # of the Iterations item, unless a continuation's table closes it
-    if args.shipped_from == "best_ema.pt":
-        shipped = (f"`best_ema.pt`: the exponential moving average (decay {ema_decay}) of the weights at step "
-                   f"{step}, the best validation of all raw and averaged checkpoints")
-    else:
-        shipped = f"`best.pt` of step {step} (best validation)"
-    hours = status.get("elapsed_s", 0) / 3600
-    if args.continued_status:
-        cst = json.load(open(args.continued_status))
-        clog = open(args.continued_log).read().splitlines()
-        start = next(l for l in clog if "start: {" in l)
-        ca = ast.literal_eval(start.split("start: ", 1)[1])
-        cmd = (f"tools/.venv/bin/python tools/train.py --no-adversarial --init-from {ca['init_from']} "
-               f"--iters {ca['iters']} --lr {ca['lr']} {'--anneal ' if ca['anneal'] else ''}--l2 {ca['l2']} "
-               f"--l2-on {ca['l2_on']} --cls-weight {ca['cls_weight']} --seed {ca['seed']} "
-               f"--val-every {ca['val_every']} --out {ca['out']}")
-        hours += cst.get("elapsed_s", 0) / 3600
-        cvals = "\n".join(f"| +{v['step']} | {v['val']:.4f} |" for v in cst.get("val_history", []))
-        reached += (f"; then a continuation from that run's best checkpoint: `{cmd}` "
-                    f"({ca['iters']} more steps, the learning rate "
-                    f"{'annealed linearly from ' + str(ca['lr']) + ' to 0' if ca['anneal'] else str(ca['lr'])}), "
-                    f"whose validation was:\n\n| continuation step | validation |\n|---|---|\n{cvals}\n")
-        end = ""
-        shipped = (f"`best.pt` of the continuation (step {step} of it, best validation of both runs)"
-                   if args.shipped_from == "continued" else shipped)
+    total_h = sum(st["elapsed_h"] for st in prov["stages"])
+    mirrored = [i + 1 for i, st in enumerate(prov["stages"]) if st.get("mirror")]
+    mirror_text = ("" if not mirrored else f"""
+  Stage {", ".join(map(str, mirrored))} also trains on every file's left-right reflection
+  (`--mirror`, `data.mirror_raw`: the motion reflected through the body's sagittal plane, left
+  and right joints swapped); the statistics stay those of the original frames.""")
 
     card = f"""# weights/cmu.safetensors: ConvSeq2Seq for CMU motion capture
 
@@ -176,31 +214,29 @@ every figure below is what `motionpred eval` printed.
 | file | `weights/cmu.safetensors`, {size:,} bytes |
 | sha256 | `{sha}` |
 | network | valid padding, D = 70 of 117 raw dims, seed 50 frames (long-term encoder: first 49), window 20, channels 64/128/128, hidden 512, decoder 512, 3,373,390 parameters |
-| classes | {", ".join(report8.get("classes", [])) or "basketball, basketball_signal, directing_traffic, jumping, running, soccer, walking, washwindow"} (long-term encoder logits, trained with cross-entropy weight {status.get("cls_weight")}) |
+| classes | {", ".join(report8.get("classes", [])) or "basketball, basketball_signal, directing_traffic, jumping, running, soccer, walking, washwindow"} (long-term encoder logits, trained with cross-entropy weight {last.get("cls_weight")}) |
 | frames | 40 ms apart (the data files' every second row) |
 
 ## Training
 
 - Data: `../shared/data/cmu_mocap/train/`, the 7 actions with training files (33,794 raw
   frames; `directing_traffic` has only files 1 and 4; `washwindow` has no training data at
-  all). Normalization statistics from all raw training frames; dims with std < 1e-4 unused.
+  all). Normalization statistics from all raw training frames; dims with std < 1e-4 unused.{mirror_text}
 - Recipe (SPEC section 5): Adam 5e-5 (x0.99 every 10,000 steps), batch 16, 75-frame
   windows from a random training file, eta = 0.95 window mixing, dropout, L2
-  0.001 * sum(w^2) / 2 on every weight and on the FC biases (`--l2-on all`: the run predates
-  the flag; the original penalises weights only, which is now the default), MSE over the 25
-  predicted frames, plus the class cross-entropy. Adversarial regularizer: {"on" if status.get("adversarial") else "off (`--no-adversarial`): with the discriminator a step costs 2.5x on these 2 cores, and the run had to fit the session"}.
-- Command: `tools/.venv/bin/python tools/train.py --no-adversarial --cls-weight {status.get("cls_weight")} --seed 0 --out tools/runs/cmu`
-  (resumed with `--resume` after pauses; resuming is exact{"; the last resume added `--ema " + ema_decay + "`, which only watches the weights" if ema_vals else ""}).
-- Iterations: the shipped checkpoint is {shipped}; {reached}{end}
-- Wall time: {hours:.1f} h of training (log from {first_ts} to {last_ts}, pauses included), on {cpu} (2 vCPUs, shared with builds).
-- Where this differs from the original code, the fine-tunes that were tried, and the class
-  weight's effect on the forecast error (none measurable): [docs/TRAINING.md](../docs/TRAINING.md).
+  0.001 * sum(w^2) / 2 on every weight and on the FC biases (`--l2-on all`: the first run
+  predates the flag; the original penalises weights only, which is now the default), MSE
+  over the 25 predicted frames, plus the class cross-entropy (weight {last.get("cls_weight")}).
+  Adversarial regularizer: {"on" if last.get("adversarial") else "off (`--no-adversarial`): with the discriminator a step costs 2.5x on these 2 cores"}.
+- {len(prov["stages"])} stage(s), {total_h:.1f} h of training in all; each stage below, from
+  `weights/provenance.json` (`tools/model_card.py stage` writes a stage from a run's
+  `status.json` and `train.log`).
 - Validation (never the test files): the SPEC-4 protocol on the 18 `test/walking_extra`
-  files, mean Euler error over 80..1000 ms:
+  files, mean Euler error over 80..1000 ms.
+- Where this differs from the original code, the runs that were tried, and the class
+  weight's effect on the forecast error (none measurable): [docs/TRAINING.md](../docs/TRAINING.md).
 
-{val_head}
-{val_lines}
-
+{training_section(prov, cpu)}
 ## Evaluation (SPEC section 4, `motionpred eval`)
 
 `build/motionpred eval -m weights/cmu.safetensors -d ../shared/data/cmu_mocap` (Euler-angle

@@ -1,0 +1,30 @@
+"""model_card.py: a training stage is rebuilt from a run's own status.json and train.log."""
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import model_card  # noqa: E402
+
+
+def test_stage_from_run_reconstructs_the_command_and_the_validation_history(tmp_path):
+    args = {"data": "/d", "out": "/runs/m", "iters": 6000, "batch": 16, "lr": 5e-05, "decay": 0.99,
+            "decay_every": 10000, "eta": 0.95, "l2": 0.001, "l2_on": "all", "anneal": False, "ema": 0.0,
+            "init_from": "weights/cmu.safetensors", "init": "pytorch", "adversarial": False, "adv_weight": 0.01,
+            "cls_weight": 0.1, "raw_weight": 0.0, "mirror": True, "phases": 1, "seed": 6, "threads": 2,
+            "log_every": 50, "val_every": 500, "val_windows": 64, "ckpt_minutes": 3.0, "resume": False, "bench": 0}
+    (tmp_path / "train.log").write_text(
+        f"[2026-12-15 16:28:14] start: {args!r}\n[2026-12-15 16:28:30] step 50/6000 ...\n"
+        "[2026-12-15 17:01:02] done: step 6000\n")
+    (tmp_path / "status.json").write_text(json.dumps({
+        "step": 6000, "iters": 6000, "elapsed_s": 1980.0,
+        "val_history": [{"step": 500, "val": 0.444190687, "per_ms": []}, {"step": 1000, "val": 0.43910594}]}))
+    st = model_card.stage_from_run(str(tmp_path / "status.json"), str(tmp_path / "train.log"), "fine-tune", 1000,
+                                   "81a2")
+    assert st["command"] == ("tools/.venv/bin/python tools/train.py --no-adversarial --init-from "
+                             "weights/cmu.safetensors --iters 6000 --l2-on all --cls-weight 0.1 --seed 6 --threads 2 "
+                             "--val-every 500 --val-windows 64 --mirror --out /runs/m")
+    assert (st["steps"], st["iters"], st["exported_step"], st["elapsed_h"]) == (6000, 6000, 1000, 0.55)
+    assert (st["log_first"], st["log_last"]) == ("2026-12-15 16:28:14", "2026-12-15 17:01:02")
+    assert st["val_history"] == [{"step": 500, "val": 0.4442}, {"step": 1000, "val": 0.4391}]
+    assert st["mirror"] and st["init_from_sha256"] == "81a2" and st["val_windows"] == 64
