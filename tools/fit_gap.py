@@ -1,9 +1,10 @@
 """How much better a model fits its training takes than other takes of the same actions.
 
 Prints the normalized mean squared error over the 25 predicted frames (eval mode, predictions
-fed back, no window mixing: the test-time forecast) on random training windows, on windows of
-test/walking_extra and train/walking_extra (not trained on), and on every third window start
-of each of the five actions' test files. docs/TRAINING.md quotes it for the shipped model:
+fed back, no window mixing: the test-time forecast), over all dims and over the angle dims
+only, on random training windows, on windows of test/walking_extra (never trained on, but the
+validation files that pick checkpoints) and train/walking_extra (never used), and on every
+third window start of each of the five actions' test files. docs/TRAINING.md quotes it:
 
     tools/.venv/bin/python tools/fit_gap.py --model weights/cmu.safetensors
 """
@@ -23,10 +24,13 @@ import export as X  # noqa: E402
 SEED_LEN, HORIZON = 50, 25
 
 
-def forecast_mse(model, windows: np.ndarray) -> float:
+def forecast_mse(model, windows: np.ndarray, dims=slice(None)) -> str:
+    """"all dims / angle dims" (the angle dims leave out the root's six, which the protocol
+    ignores)."""
     with torch.no_grad():
         pred, _ = model(torch.from_numpy(windows[:, :SEED_LEN]), HORIZON)
-    return float(((pred.numpy() - windows[:, SEED_LEN:]) ** 2).mean())
+    err = (pred.numpy() - windows[:, SEED_LEN:]) ** 2
+    return f"{err.mean():.3f} / {err[..., dims].mean():.3f}"
 
 
 def folder_windows(root: str, split: str, action: str, stats, n: int, rng) -> np.ndarray:
@@ -52,15 +56,18 @@ def main(argv=None):
     ds = D.load_train(args.data)
     st = ds.stats
     sampler = ds.sampler(123)
-    print(f"training windows (512)          {np.mean([forecast_mse(model, sampler.batch(64)[0]) for _ in range(8)]):.3f}")
+    angles = np.nonzero(st.dims_to_use >= 6)[0]
+    print("normalized MSE over 25 frames: all dims / angle dims")
+    train = np.concatenate([sampler.batch(64)[0] for _ in range(8)])
+    print(f"training windows (512)          {forecast_mse(model, train, angles)}")
     rng = np.random.default_rng(0)
     for split in ("test", "train"):
         w = folder_windows(args.data, split, "walking_extra", st, 512, rng)
-        print(f"{split}/walking_extra (512)       {forecast_mse(model, w):.3f}")
+        print(f"{split}/walking_extra (512)       {forecast_mse(model, w, angles)}")
     for a in D.FIVE:
         seq = D.load_test_sequence(args.data, a, st).astype(np.float32)
         w = np.stack([seq[s:s + D.WINDOW] for s in range(0, len(seq) - D.WINDOW + 1, 3)])
-        print(f"test/{a} ({len(w)} windows){'':{max(1, 14 - len(a) - len(str(len(w))))}s}{forecast_mse(model, w):.3f}")
+        print(f"test/{a} ({len(w)} windows){'':{max(1, 14 - len(a) - len(str(len(w))))}s}{forecast_mse(model, w, angles)}")
 
 
 if __name__ == "__main__":

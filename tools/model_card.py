@@ -96,8 +96,9 @@ def verdict(report):
 
 def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
     """One training stage of weights/provenance.json, from a train.py run's status.json and
-    train.log: the exact arguments (the log's "start: {...}" line), steps, wall time,
-    validation history."""
+    train.log: the arguments of the log's "start: {...}" line (a later --resume logs none, so
+    flags changed at a resume must go into the stage's "note"), steps, wall time, validation
+    history."""
     status = json.load(open(status_path))
     log = open(log_path).read().splitlines()
     start = next(l for l in log if "start: {" in l)
@@ -105,12 +106,20 @@ def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
     flags = ["--no-adversarial" if not a["adversarial"] else "--adversarial"]
     if a.get("init_from"):
         flags.append(f"--init-from {a['init_from']}")
-    for key, flag, default in (("iters", "--iters", 20000), ("lr", "--lr", 5e-5), ("l2", "--l2", 0.001),
+    a.setdefault("l2_on", "all")  # runs from before the flag penalised the biases too (train.py's resume)
+    for key, flag, default in (("data", "--data", None), ("iters", "--iters", 20000), ("batch", "--batch", 16),
+                               ("lr", "--lr", 5e-5), ("decay", "--decay", 0.99),
+                               ("decay_every", "--decay-every", 10000), ("eta", "--eta", 0.95), ("l2", "--l2", 0.001),
                                ("l2_on", "--l2-on", "weights"), ("init", "--init", "pytorch"),
+                               ("ema", "--ema", 0.0), ("adv_weight", "--adv-weight", 0.01),
                                ("phases", "--phases", 1), ("raw_weight", "--raw-weight", 0.0),
                                ("cls_weight", "--cls-weight", None), ("seed", "--seed", None),
                                ("threads", "--threads", None), ("val_every", "--val-every", 1000),
                                ("val_windows", "--val-windows", 8)):
+        if key == "data" and os.path.normpath(a.get(key, "")).endswith(os.path.join("shared", "data", "cmu_mocap")):
+            continue  # the default root, wherever the checkout is
+        if key == "adv_weight" and not a.get("adversarial"):
+            continue
         if key in a and a[key] != default:
             flags.append(f"{flag} {a[key]}")
     for key, flag in (("anneal", "--anneal"), ("mirror", "--mirror")):
@@ -198,7 +207,7 @@ def main():
     mirrored = [i + 1 for i, st in enumerate(prov["stages"]) if st.get("mirror")]
     mirror_text = ("" if not mirrored else f"""
   Stage {", ".join(map(str, mirrored))} also trains on every file's left-right reflection
-  (`--mirror`, `data.mirror_raw`: the motion reflected through the body's sagittal plane, left
+  (`--mirror`, `data.mirror_raw`: the motion reflected through the vertical x = 0 plane, left
   and right joints swapped); the statistics stay those of the original frames.""")
 
     card = f"""# weights/cmu.safetensors: ConvSeq2Seq for CMU motion capture

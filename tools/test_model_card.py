@@ -8,7 +8,7 @@ import model_card  # noqa: E402
 
 
 def test_stage_from_run_reconstructs_the_command_and_the_validation_history(tmp_path):
-    args = {"data": "/d", "out": "/runs/m", "iters": 6000, "batch": 16, "lr": 5e-05, "decay": 0.99,
+    args = {"data": "/work/shared/data/cmu_mocap", "out": "/runs/m", "iters": 6000, "batch": 16, "lr": 5e-05, "decay": 0.99,
             "decay_every": 10000, "eta": 0.95, "l2": 0.001, "l2_on": "all", "anneal": False, "ema": 0.0,
             "init_from": "weights/cmu.safetensors", "init": "pytorch", "adversarial": False, "adv_weight": 0.01,
             "cls_weight": 0.1, "raw_weight": 0.0, "mirror": True, "phases": 1, "seed": 6, "threads": 2,
@@ -28,3 +28,16 @@ def test_stage_from_run_reconstructs_the_command_and_the_validation_history(tmp_
     assert (st["log_first"], st["log_last"]) == ("2026-12-15 16:28:14", "2026-12-15 17:01:02")
     assert st["val_history"] == [{"step": 500, "val": 0.4442}, {"step": 1000, "val": 0.4391}]
     assert st["mirror"] and st["init_from_sha256"] == "81a2" and st["val_windows"] == 64
+
+
+def test_stage_from_run_keeps_every_changed_flag_and_the_old_l2_default(tmp_path):
+    args = {"data": "/elsewhere", "out": "/runs/x", "iters": 20000, "batch": 32, "lr": 5e-05, "decay": 0.9,
+            "decay_every": 5000, "eta": 0.9, "l2": 0.001, "anneal": True, "ema": 0.999, "adversarial": True,
+            "adv_weight": 0.02, "cls_weight": 0.1, "seed": 0, "threads": 2, "val_every": 1000}
+    (tmp_path / "train.log").write_text(f"[2026-12-12 07:14:30] start: {args!r}\n")
+    (tmp_path / "status.json").write_text(json.dumps({"step": 10, "iters": 20000, "elapsed_s": 36.0}))
+    st = model_card.stage_from_run(str(tmp_path / "status.json"), str(tmp_path / "train.log"), "t", 10)
+    for flag in ("--adversarial", "--data /elsewhere", "--batch 32", "--decay 0.9", "--decay-every 5000",
+                 "--eta 0.9", "--ema 0.999", "--adv-weight 0.02", "--anneal", "--l2-on all"):
+        assert flag in st["command"], flag
+    assert st["l2_on"] == "all" and st["steps"] == 10 and st["val_history"] == []
