@@ -154,8 +154,8 @@ def training_section(prov, cpu):
         done = st["steps"] == st["iters"]
         reached = (f"completed all {st['iters']:,} steps" if done else
                    f"stopped at step {st['steps']:,} of {st['iters']:,}")
-        init = (f" (the weights of sha256 `{st['init_from_sha256'][:16]}…`, the previously shipped model)"
-                if st.get("init_from_sha256") else "")
+        init = (f" (`--init-from` was then the file of sha256 `{st['init_from_sha256'][:16]}…`: stage {i}'s "
+                f"weights, shipped until this stage)" if st.get("init_from_sha256") else "")
         out.append(f"""### Stage {i + 1}: {st['title']}
 
 - Command: `{st['command']}`{init}{(chr(10) + "  (" + st['note'] + ")") if st.get('note') else ""}
