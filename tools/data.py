@@ -43,9 +43,9 @@ STD_EPS = 1e-4
 # Left/right joints of the CMU skeleton (../shared/data/skeletons.json, "cmu"): the legs are
 # joints 1-6 and 7-12, the arms 20-28 and 29-37; the root (0), spine, neck and head (13-19)
 # are their own mirror images. x is the body's left-right axis (the hips sit at x = +-113..116).
-CMU_MIRROR_JOINT = tuple(
-    j + 6 if 1 <= j <= 6 else j - 6 if 7 <= j <= 12 else j + 9 if 20 <= j <= 28 else j - 9 if 29 <= j <= 37 else j
-    for j in range(38))
+_CMU_LEFT_RIGHT = list(zip(range(1, 7), range(7, 13))) + list(zip(range(20, 29), range(29, 38)))
+CMU_MIRROR_JOINT = tuple(dict(_CMU_LEFT_RIGHT + [(r, l) for l, r in _CMU_LEFT_RIGHT]).get(j, j) for j in range(38))
+
 WINDOW = 75  # seed 50 + target 25
 
 
