@@ -56,14 +56,25 @@ target_compile_options(convmotion_warnings INTERFACE -Wall -Wextra -Wpedantic -W
 #   convmotion_shared  libconvmotion.so.<SOVERSION>; installed as convmotion::convmotion_shared
 # Installed, convmotion::convmotion is the shared one (cmake/convmotionConfig.cmake.in).
 add_library(convmotion_objects OBJECT ${CONVMOTION_SOURCES})
-# The engine's GEMM has an AVX-512 body chosen at run time (packed_gemm.cpp checks the CPU);
-# only that file is compiled for AVX-512, so the library still runs on any x86-64.
+# The engine's GEMM has AVX-512 and AVX2 bodies chosen at run time (packed_gemm.cpp checks
+# the CPU); only those files are compiled for their instruction sets, so the library still
+# runs on any x86-64.
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag(-mavx512f CONVMOTION_COMPILER_HAS_AVX512)
-if(CONVMOTION_COMPILER_HAS_AVX512 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  target_sources(convmotion_objects PRIVATE src/kernels/packed_gemm_avx512.cpp)
-  set_source_files_properties(src/kernels/packed_gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")
-  set_source_files_properties(src/kernels/packed_gemm.cpp PROPERTIES COMPILE_DEFINITIONS CONVMOTION_HAVE_AVX512_KERNEL)
+check_cxx_compiler_flag("-mavx2 -mfma" CONVMOTION_COMPILER_HAS_AVX2)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(gemm_bodies "")
+  if(CONVMOTION_COMPILER_HAS_AVX512)
+    target_sources(convmotion_objects PRIVATE src/kernels/packed_gemm_avx512.cpp)
+    set_source_files_properties(src/kernels/packed_gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")
+    list(APPEND gemm_bodies CONVMOTION_HAVE_AVX512_KERNEL)
+  endif()
+  if(CONVMOTION_COMPILER_HAS_AVX2)
+    target_sources(convmotion_objects PRIVATE src/kernels/packed_gemm_avx2.cpp)
+    set_source_files_properties(src/kernels/packed_gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+    list(APPEND gemm_bodies CONVMOTION_HAVE_AVX2_KERNEL)
+  endif()
+  set_source_files_properties(src/kernels/packed_gemm.cpp PROPERTIES COMPILE_DEFINITIONS "${gemm_bodies}")
 endif()
 set_target_properties(convmotion_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(convmotion_objects PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)

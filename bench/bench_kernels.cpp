@@ -138,7 +138,7 @@ void bm_gemm(benchmark::State& state, int m, int n, int k, int threads) {
   set_flops(state, m, n, k);
 }
 
-// 16 independent multiply-add chains of one vector each: enough to cover the FMA units'
+// Independent multiply-add chains of one vector each (16, or 12 for AVX2): enough to cover the FMA units'
 // latency, no memory traffic. Return the sum so that nothing is optimized away.
 #if defined(__x86_64__)
 __attribute__((target("avx512f"))) float fma_chains_avx512(int64_t steps) {
@@ -156,15 +156,20 @@ __attribute__((target("avx512f"))) float fma_chains_avx512(int64_t steps) {
   return sum;
 }
 
+// Twelve chains, not sixteen: with the two constants, sixteen would need more than AVX2's 16
+// registers, and the spills (a load and a store per multiply-add) measured half the peak.
+constexpr int kAvx2Chains = 12;
 __attribute__((target("avx2,fma"))) float fma_chains_avx2(int64_t steps) {
-  __m256 acc[16];
+  __m256 acc[kAvx2Chains];
   const __m256 mul = _mm256_set1_ps(1.0000001f), add = _mm256_set1_ps(1e-7f);
-  for (int i = 0; i < 16; ++i) acc[i] = _mm256_set1_ps(static_cast<float>(i));
+#pragma GCC unroll 16
+  for (int i = 0; i < kAvx2Chains; ++i) acc[i] = _mm256_set1_ps(static_cast<float>(i));
   for (int64_t s = 0; s < steps; ++s)
-    for (int i = 0; i < 16; ++i) acc[i] = _mm256_fmadd_ps(acc[i], mul, add);
+#pragma GCC unroll 16
+    for (int i = 0; i < kAvx2Chains; ++i) acc[i] = _mm256_fmadd_ps(acc[i], mul, add);
   alignas(32) float lanes[8];
   float sum = 0.f;
-  for (int i = 0; i < 16; ++i) {
+  for (int i = 0; i < kAvx2Chains; ++i) {
     _mm256_store_ps(lanes, acc[i]);
     for (float v : lanes) sum += v;
   }
@@ -186,7 +191,7 @@ float fma_chains_scalar(int64_t steps) {
 std::pair<int, float (*)(int64_t)> widest_fma() {
 #if defined(__x86_64__)
   if (__builtin_cpu_supports("avx512f")) return {16 * 16 * 2, fma_chains_avx512};
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {16 * 8 * 2, fma_chains_avx2};
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {kAvx2Chains * 8 * 2, fma_chains_avx2};
 #endif
   return {16 * 2, fma_chains_scalar};
 }

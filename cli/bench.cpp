@@ -13,6 +13,7 @@
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
 #include "csv.hpp"
+#include "kernels/packed_gemm.hpp"
 #include "model_impl.hpp"
 
 namespace motionpred {
@@ -134,6 +135,10 @@ std::string fmt(double v, int decimals) {
   return buf;
 }
 
+// The engine's GEMM body on this CPU (avx512, avx2 or portable): figures from different
+// bodies are not comparable.
+std::string gemm_kernel() { return convmotion::kernels::gemm_kernel_name(convmotion::kernels::active_gemm_kernel()); }
+
 // executed_flops_per_call: what the engine really computed per call (it reuses conv rows),
 // or a negative value when unknown (streaming).
 void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ordered_json settings, const Stats& s,
@@ -205,13 +210,14 @@ void run_forecast_bench(const BenchOptions& o) {
   const double executed_flops =
       2.0 * static_cast<double>(forecaster.executed_multiply_adds() - macs_before) / iterations;
   nlohmann::ordered_json settings = {{"mode", "forecast"},
-                             {"model", o.model},
-                             {"batch", o.batch},
-                             {"threads", forecaster.threads()},
-                             {"horizon", o.horizon},
-                             {"iterations", iterations},
-                             {"warmup", o.warmup},
-                             {"seeds", o.input.empty() ? "synthetic" : o.input}};
+                                     {"model", o.model},
+                                     {"batch", o.batch},
+                                     {"threads", forecaster.threads()},
+                                     {"horizon", o.horizon},
+                                     {"iterations", iterations},
+                                     {"warmup", o.warmup},
+                                     {"seeds", o.input.empty() ? "synthetic" : o.input},
+                                     {"gemm_kernel", gemm_kernel()}};
   report(o, *model, std::move(settings), summarize(ms), o.batch, ms, executed_flops);
 }
 
@@ -252,12 +258,13 @@ void run_streaming_bench(const BenchOptions& o) {
     ms[i] = ms_since(t);
   }
   nlohmann::ordered_json settings = {{"mode", "streaming"},
-                             {"model", o.model},
-                             {"batch", 1},
-                             {"horizon", o.horizon},
-                             {"iterations", iterations},
-                             {"warmup", o.warmup},
-                             {"seeds", o.input.empty() ? "synthetic" : o.input}};
+                                     {"model", o.model},
+                                     {"batch", 1},
+                                     {"horizon", o.horizon},
+                                     {"iterations", iterations},
+                                     {"warmup", o.warmup},
+                                     {"seeds", o.input.empty() ? "synthetic" : o.input},
+                                     {"gemm_kernel", gemm_kernel()}};
   report(o, *model, std::move(settings), summarize(ms), 1, ms);
 }
 

@@ -257,6 +257,68 @@ TEST(PackedGemmRows, PiecesGiveTheSameBitsAsTheConcatenatedRows) {
   }
 }
 
+// Each vector body this CPU runs (AVX2 and, where present, AVX-512), called directly, against
+// the portable one: same bits at every tile height and width, pieces, epilogues and splits.
+TEST(PackedGemmRows, EveryVectorKernelThisCpuRunsEqualsThePortableOneBitForBit) {
+  const int shapes[][4] = {{1, 520, 300, 1}, {1, 33, 600, 2}, {2, 150, 77, 7},   {3, 257, 19, 1},
+                           {4, 16, 1792, 2}, {5, 70, 512, 4}, {6, 33, 14, 2},    {7, 17, 3, 1},
+                           {9, 40, 20, 2},   {10, 64, 9, 3},  {13, 128, 896, 2}, {17, 128, 50, 5},
+                           {25, 65, 600, 3}, {49, 96, 40, 2}, {65, 128, 896, 7}, {150, 40, 600, 3}};
+  int kernels_run = 0;
+  for (kernels::GemmKernel kernel : {kernels::GemmKernel::avx2, kernels::GemmKernel::avx512}) {
+    if (!kernels::gemm_kernel_runs_here(kernel)) continue;
+    ++kernels_run;
+    uint32_t seed = 900;
+    for (const auto& shape : shapes) {
+      const int m = shape[0], n = shape[1], k = shape[2], segments = shape[3];
+      const auto a = testing::random_floats(static_cast<size_t>(m) * k, ++seed);
+      const auto b = testing::random_floats(static_cast<size_t>(k) * n, ++seed);
+      const auto c0 = testing::random_floats(static_cast<size_t>(m) * n, ++seed);
+      const auto bias = testing::random_floats(n, ++seed);
+      const kernels::PackedMatrix packed = kernels::pack_b(b.data(), k, n);
+      std::vector<const float*> pieces(static_cast<size_t>(m) * segments);
+      for (size_t i = 0; i < pieces.size(); ++i) pieces[i] = a.data() + i * (k / segments);
+      for (bool accumulate : {false, true})
+        for (bool leaky : {false, true}) {
+          const kernels::Epilogue epilogue{leaky ? bias.data() : nullptr, leaky, 0.2f};
+          std::vector<float> want = c0, got = c0;
+          std::vector<float*> want_rows(static_cast<size_t>(m)), got_rows(static_cast<size_t>(m));
+          for (int i = 0; i < m; ++i) {
+            want_rows[i] = want.data() + static_cast<size_t>(i) * n;
+            got_rows[i] = got.data() + static_cast<size_t>(i) * n;
+          }
+          kernels::packed_gemm_rows_generic(m, pieces.data(), segments, packed, want_rows.data(), accumulate, epilogue,
+                                            0, packed.panels());
+          const int split = packed.panels() / 3;  // an uneven split, as a thread's share can be
+          for (auto [begin, end] : {std::pair{0, split}, std::pair{split, packed.panels()}})
+            kernels::packed_gemm_rows_using(kernel, m, pieces.data(), segments, packed, got_rows.data(), accumulate,
+                                            epilogue, begin, end);
+          ASSERT_EQ(got, want) << kernels::gemm_kernel_name(kernel) << " " << m << "x" << n << "x" << k << " in "
+                               << segments << " pieces, acc " << accumulate << " leaky " << leaky;
+        }
+    }
+  }
+  if (kernels_run == 0) GTEST_SKIP() << "this CPU runs neither the AVX2 nor the AVX-512 kernel";
+}
+
+TEST(PackedGemmRows, UsingAKernelThisCpuCannotRunIsAnError) {
+  const auto b = testing::random_floats(16, 5);
+  const kernels::PackedMatrix packed = kernels::pack_b(b.data(), 1, 16);
+  const float a = 1.f;
+  const float* a_rows[] = {&a};
+  float c[16];
+  float* c_rows[] = {c};
+  EXPECT_TRUE(kernels::gemm_kernel_runs_here(kernels::GemmKernel::portable));
+  EXPECT_TRUE(kernels::gemm_kernel_runs_here(kernels::active_gemm_kernel()));
+  for (kernels::GemmKernel kernel : {kernels::GemmKernel::avx2, kernels::GemmKernel::avx512})
+    if (!kernels::gemm_kernel_runs_here(kernel)) {
+      EXPECT_THROW(kernels::packed_gemm_rows_using(kernel, 1, a_rows, 1, packed, c_rows, false), std::invalid_argument);
+    } else {
+      kernels::packed_gemm_rows_using(kernel, 1, a_rows, 1, packed, c_rows, false);
+      for (int j = 0; j < 16; ++j) EXPECT_EQ(c[j], b[j]);
+    }
+}
+
 TEST(PackedGemmRows, RejectsAKThatIsNotWholePieces) {
   const auto b = testing::random_floats(10 * 4, 1);
   const kernels::PackedMatrix packed = kernels::pack_b(b.data(), 10, 4);

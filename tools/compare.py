@@ -673,7 +673,7 @@ def fma_peak_text(r):
     fma = r.get("fma_peak") or {}
     if not fma:
         return ""
-    return (" The arithmetic peak (`fma_peak`: 16 independent fused multiply-add chains of the widest vectors "
+    return (" The arithmetic peak (`fma_peak`: independent fused multiply-add chains of the widest vectors, 16 (AVX-512) or 12 (AVX2), "
             "per thread, no memory traffic) is " +
             ", ".join(f"{fma[t]:.0f} GFLOP/s with {t} thread{'s' if t > 1 else ''}" for t in sorted(fma)) +
             "; OpenBLAS's sgemm reaches " +

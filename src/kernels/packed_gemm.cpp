@@ -12,9 +12,12 @@
 
 namespace convmotion::kernels {
 
-// Defined in packed_gemm_avx512.cpp, compiled for AVX-512.
+// Defined in packed_gemm_avx512.cpp and packed_gemm_avx2.cpp, each compiled for its
+// instruction set (CMakeLists.txt); called only where the CPU has it.
 void packed_gemm_rows_avx512(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
                              bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end);
+void packed_gemm_rows_avx2(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
+                           bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end);
 
 PackedMatrix pack_b(const float* b, int k, int n) {
   PackedMatrix p;
@@ -92,24 +95,82 @@ namespace {
 using Kernel = void (*)(int, const float* const*, int, const PackedMatrix&, float* const*, bool, const Epilogue&, int,
                         int);
 
-Kernel pick_kernel() {
-#if defined(__x86_64__) && defined(CONVMOTION_HAVE_AVX512_KERNEL)
-  if (__builtin_cpu_supports("avx512f")) return packed_gemm_rows_avx512;
+Kernel body(GemmKernel kernel) {
+  switch (kernel) {
+#if defined(CONVMOTION_HAVE_AVX512_KERNEL)
+    case GemmKernel::avx512:
+      return packed_gemm_rows_avx512;
 #endif
-  return packed_gemm_rows_generic;
+#if defined(CONVMOTION_HAVE_AVX2_KERNEL)
+    case GemmKernel::avx2:
+      return packed_gemm_rows_avx2;
+#endif
+    case GemmKernel::portable:
+      return packed_gemm_rows_generic;
+    default:
+      return nullptr;  // not compiled in
+  }
+}
+
+bool cpu_has(GemmKernel kernel) {
+#if defined(__x86_64__)
+  if (kernel == GemmKernel::avx512) return __builtin_cpu_supports("avx512f");
+  if (kernel == GemmKernel::avx2) return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#endif
+  return kernel == GemmKernel::portable;
+}
+
+GemmKernel pick_kernel() {
+  for (GemmKernel k : {GemmKernel::avx512, GemmKernel::avx2})
+    if (gemm_kernel_runs_here(k)) return k;
+  return GemmKernel::portable;
+}
+
+void check_call(int segments, const PackedMatrix& b) {
+  if (segments < 1 || b.k % segments != 0)
+    throw std::invalid_argument("packed_gemm_rows: K " + std::to_string(b.k) + " is not " + std::to_string(segments) +
+                                " equal pieces");
 }
 
 }  // namespace
 
+bool gemm_kernel_runs_here(GemmKernel kernel) { return body(kernel) != nullptr && cpu_has(kernel); }
+
+GemmKernel active_gemm_kernel() {
+  static const GemmKernel kernel = pick_kernel();  // the CPU does not change under us
+  return kernel;
+}
+
+const char* gemm_kernel_name(GemmKernel kernel) {
+  switch (kernel) {
+    case GemmKernel::avx512:
+      return "avx512";
+    case GemmKernel::avx2:
+      return "avx2";
+    default:
+      return "portable";
+  }
+}
+
 void packed_gemm_rows(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
                       bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
-  static const Kernel kernel = pick_kernel();  // the CPU does not change under us
-  if (segments < 1 || b.k % segments != 0)
-    throw std::invalid_argument("packed_gemm_rows: K " + std::to_string(b.k) + " is not " + std::to_string(segments) +
-                                " equal pieces");
+  static const Kernel kernel = body(active_gemm_kernel());
+  check_call(segments, b);
   if (panel_end < 0) panel_end = b.panels();
   if (m <= 0 || panel_begin >= panel_end) return;
   kernel(m, a, segments, b, c, accumulate, epilogue, panel_begin, panel_end);
+}
+
+void packed_gemm_rows_using(GemmKernel kernel, int m, const float* const* a, int segments, const PackedMatrix& b,
+                            float* const* c, bool accumulate, const Epilogue& epilogue, int panel_begin,
+                            int panel_end) {
+  if (!gemm_kernel_runs_here(kernel))
+    throw std::invalid_argument(std::string("packed_gemm_rows_using: the ") + gemm_kernel_name(kernel) +
+                                " kernel does not run on this CPU or was not compiled in");
+  check_call(segments, b);
+  if (panel_end < 0) panel_end = b.panels();
+  if (m <= 0 || panel_begin >= panel_end) return;
+  body(kernel)(m, a, segments, b, c, accumulate, epilogue, panel_begin, panel_end);
 }
 
 void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c, int ldc, bool accumulate,

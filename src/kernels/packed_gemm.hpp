@@ -1,5 +1,5 @@
 // The engine's GEMM: C[M x N] (+)= A[M x K] * B[K x N] with B packed once, at load time,
-// into panels of 16 columns (one AVX-512 register): panel p holds B[k][16p .. 16p+16) for
+// into panels of 16 columns (one AVX-512 register, two AVX2 ones): panel p holds B[k][16p .. 16p+16) for
 // k = 0..K-1 contiguously, zero-padded past N.
 //
 // Every element of C is one fused multiply-add chain over k = 0, 1, ..., K-1, whatever M is
@@ -69,9 +69,19 @@ void packed_gemm(int m, const float* a, int lda, const PackedMatrix& b, float* c
 void packed_gemm_rows(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
                       bool accumulate, const Epilogue& epilogue = {}, int panel_begin = 0, int panel_end = -1);
 
-// The portable kernel, same arithmetic as the vector one (for tests and CPUs without
-// AVX-512).
+// The portable kernel, same arithmetic as the vector ones (for tests and CPUs without AVX2).
 void packed_gemm_rows_generic(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
                               bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end);
+
+// The bodies packed_gemm_rows chooses from: the widest this CPU runs, picked once. All give
+// the same results bit for bit (one multiply-add chain per element, k in order).
+enum class GemmKernel { portable, avx2, avx512 };
+GemmKernel active_gemm_kernel();
+bool gemm_kernel_runs_here(GemmKernel kernel);    // compiled in and supported by this CPU
+const char* gemm_kernel_name(GemmKernel kernel);  // "portable", "avx2", "avx512"
+// packed_gemm_rows through a given body (tests compare them); throws if it cannot run here.
+void packed_gemm_rows_using(GemmKernel kernel, int m, const float* const* a, int segments, const PackedMatrix& b,
+                            float* const* c, bool accumulate, const Epilogue& epilogue = {}, int panel_begin = 0,
+                            int panel_end = -1);
 
 }  // namespace convmotion::kernels
