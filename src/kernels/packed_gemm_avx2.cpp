@@ -19,7 +19,9 @@ namespace {
 // 2-3 rows takes two panels and one row takes four, so that a tile still runs at least 8
 // independent chains (FMA latency 4 x 2 pipes on Zen 3).
 constexpr int kRowsAvx2 = 6;
-constexpr int kKChunk = 256;  // 256 x 16 floats of one panel: 16 KiB, half of a Zen 3 L1
+// 512 x 16 floats of one panel: 32 KiB. Against 256: batch 64 0.955 (p10 0.945), batch 1 level
+// (tools/ab_bench.py, Zen 3, docs/PERF-LOG.md).
+constexpr int kKChunk = 512;
 
 constexpr int panels_avx2(int rows) { return rows <= 1 ? 4 : rows <= 3 ? 2 : 1; }
 
