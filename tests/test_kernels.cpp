@@ -279,8 +279,9 @@ TEST(PackedGemmRows, EveryVectorKernelThisCpuRunsEqualsThePortableOneBitForBit) 
       std::vector<const float*> pieces(static_cast<size_t>(m) * segments);
       for (size_t i = 0; i < pieces.size(); ++i) pieces[i] = a.data() + i * (k / segments);
       for (bool accumulate : {false, true})
-        for (bool leaky : {false, true}) {
-          const kernels::Epilogue epilogue{leaky ? bias.data() : nullptr, leaky, 0.2f};
+        for (int epi = 0; epi < 4; ++epi) {
+          const bool with_bias = epi & 1, leaky = epi & 2;
+          const kernels::Epilogue epilogue{with_bias ? bias.data() : nullptr, leaky, 0.2f};
           std::vector<float> want = c0, got = c0;
           std::vector<float*> want_rows(static_cast<size_t>(m)), got_rows(static_cast<size_t>(m));
           for (int i = 0; i < m; ++i) {
@@ -294,7 +295,8 @@ TEST(PackedGemmRows, EveryVectorKernelThisCpuRunsEqualsThePortableOneBitForBit) 
             kernels::packed_gemm_rows_using(kernel, m, pieces.data(), segments, packed, got_rows.data(), accumulate,
                                             epilogue, begin, end);
           ASSERT_EQ(got, want) << kernels::gemm_kernel_name(kernel) << " " << m << "x" << n << "x" << k << " in "
-                               << segments << " pieces, acc " << accumulate << " leaky " << leaky;
+                               << segments << " pieces, acc " << accumulate << " bias " << with_bias << " leaky "
+                               << leaky;
         }
     }
   }
