@@ -85,6 +85,38 @@ def mirror_raw(raw: np.ndarray) -> np.ndarray:
     return out
 
 
+# Two raw frames whose exp-maps for one joint differ by more than this (rad, Euclidean) are
+# on different branches of the exp-map (a flip near angle pi): they are not interpolated.
+_BRANCH_JUMP = 0.5
+
+
+def resample_raw(raw: np.ndarray, speed: float) -> np.ndarray:
+    """The motion played `speed` times as fast, raw CMU frames [n, 117] -> [m, 117]: output
+    frame k sits at raw time k * speed, linearly interpolated between its two neighbouring
+    raw frames. Consecutive raw frames are close (the file's full rate), so linear
+    interpolation of a joint's exp-map is the geodesic to within a small fraction of the
+    step; where a joint jumps between exp-map branches the nearer raw frame is taken
+    instead, so no frame is a blend of two branches. speed = 1 returns the frames as they are."""
+    if raw.ndim != 2 or raw.shape[1] != RAW_DIM:
+        raise ValueError(f"resample_raw: frames of shape {raw.shape}, expected [n, {RAW_DIM}]")
+    if not 0.25 <= speed <= 4.0:
+        raise ValueError(f"resample_raw: speed {speed} outside [0.25, 4]")
+    if speed == 1.0:
+        return raw.copy()
+    t = np.arange(0.0, raw.shape[0] - 1 + 1e-9, speed)
+    i0 = np.minimum(np.floor(t).astype(np.int64), raw.shape[0] - 1)
+    i1 = np.minimum(i0 + 1, raw.shape[0] - 1)
+    w = (t - i0)[:, None]
+    a, b = raw[i0], raw[i1]
+    out = a + w * (b - a)
+    jump = np.linalg.norm((b - a)[:, 3:].reshape(len(t), -1, 3), axis=2) > _BRANCH_JUMP  # [m, 38]
+    nearest = np.where(w >= 0.5, b, a)
+    for j in range(jump.shape[1]):
+        rows = jump[:, j]
+        out[rows, 3 + 3 * j:6 + 3 * j] = nearest[rows, 3 + 3 * j:6 + 3 * j]
+    return out
+
+
 def subsample(raw: np.ndarray) -> np.ndarray:
     return raw[::2]
 
@@ -131,14 +163,17 @@ class Dataset:
         return WindowSampler(self, seed)
 
 
-def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirror: bool = False) -> Dataset:
+def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirror: bool = False,
+               speeds=()) -> Dataset:
     """phases=2 also keeps each training file's odd rows (raw[1::2]) as a second sequence:
     the same motion at the same frame rate, sampled half a frame later (augmentation; the
     original uses the even rows only). mirror=True adds each sequence's left-right
-    reflection (mirror_raw) as one more sequence of the same action. Statistics are over
-    the original raw frames either way."""
+    reflection (mirror_raw) as one more sequence of the same action. Each factor in speeds
+    adds the file played that much faster (resample_raw; 0.9 = slower), and its reflection
+    when mirror is set. Statistics are over the original raw frames either way."""
     if phases not in (1, 2):
         raise ValueError(f"phases must be 1 or 2, got {phases}")
+    speeds = [float(v) for v in speeds if float(v) != 1.0]
     raws, files = {}, {}
     for a in actions:
         fs = list_files(root, "train", a)
@@ -150,7 +185,9 @@ def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirro
     allraw = np.concatenate([r for a in raws for r in raws[a]], axis=0)
     stats = compute_stats(allraw)
     variants = (lambda r: r, mirror_raw) if mirror else (lambda r: r,)
-    train = {a: [stats.normalize(v(r)[p::2]) for r in raws[a] for p in range(phases) for v in variants] for a in raws}
+    timed = lambda r: [r] + [resample_raw(r, v) for v in speeds]  # noqa: E731
+    train = {a: [stats.normalize(v(t)[p::2]) for r in raws[a] for t in timed(r) for p in range(phases) for v in variants]
+             for a in raws}
     return Dataset(root=root, stats=stats, train=train, train_files=files,
                    raw_train_frames=int(allraw.shape[0]))
 

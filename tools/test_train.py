@@ -160,3 +160,45 @@ def test_mirror_adds_each_files_reflection_as_a_sequence_of_the_same_action(tmp_
     raw = D.read_raw(str(tmp_path / "train" / "walking" / "walking_2.txt"))
     assert np.allclose(mirrored.train["walking"][2], plain.train["walking"][1])
     assert np.allclose(mirrored.train["walking"][3], plain.stats.normalize(D.mirror_raw(raw)[::2]))
+
+
+def test_resample_plays_the_motion_faster_or_slower_by_interpolating_neighbouring_frames():
+    import numpy as np
+    import pytest
+    import data as D
+    t = np.arange(41, dtype=np.float64)
+    raw = np.stack([0.001 * t * (k + 1) for k in range(D.RAW_DIM)], axis=1)  # linear in time, steps < 0.5 rad
+    assert np.array_equal(D.resample_raw(raw, 1.0), raw)
+    slow = D.resample_raw(raw, 0.5)  # half speed: twice the frames, midpoints in between
+    assert slow.shape == (81, D.RAW_DIM)
+    assert np.allclose(slow[::2], raw) and np.allclose(slow[1], 0.5 * (raw[0] + raw[1]))
+    fast = D.resample_raw(raw, 1.25)
+    assert fast.shape == (33, D.RAW_DIM)  # raw times 0, 1.25, ..., 40
+    assert np.allclose(fast, np.stack([0.001 * 1.25 * np.arange(33) * (k + 1) for k in range(D.RAW_DIM)], axis=1))
+    # A joint that flips exp-map branch between two frames is taken from the nearer frame.
+    flip = raw.copy()
+    flip[21:, 3:6] += 2.0
+    half = D.resample_raw(flip, 0.5)
+    assert np.allclose(half[40, 3:6], flip[20, 3:6])  # time 20: frame 20
+    assert np.allclose(half[41, 3:6], flip[21, 3:6])  # time 20.5: a tie goes to the later frame
+    assert np.allclose(half[41, 6:9], 0.5 * (flip[20, 6:9] + flip[21, 6:9]))  # other joints: interpolated
+    with pytest.raises(ValueError, match="speed"):
+        D.resample_raw(raw, 0.0)
+
+
+def test_speeds_add_each_files_retimed_copy_and_its_reflection(tmp_path):
+    import numpy as np
+    import data as D
+    rng = np.random.default_rng(4)
+    os.makedirs(tmp_path / "train" / "walking")
+    np.savetxt(tmp_path / "train" / "walking" / "walking_1.txt", rng.normal(0, 1, (200, D.RAW_DIM)) * 0.01,
+               delimiter=",")
+    plain = D.load_train(str(tmp_path))
+    ds = D.load_train(str(tmp_path), mirror=True, speeds=(1.0, 0.8, 1.25))  # 1.0 is the original
+    raw = D.read_raw(str(tmp_path / "train" / "walking" / "walking_1.txt"))
+    seqs = ds.train["walking"]
+    assert len(seqs) == 6  # (original, 0.8, 1.25) x (as is, reflected)
+    assert np.array_equal(ds.stats.mean, plain.stats.mean)
+    assert np.allclose(seqs[2], plain.stats.normalize(D.resample_raw(raw, 0.8)[::2]))
+    assert np.allclose(seqs[5], plain.stats.normalize(D.mirror_raw(D.resample_raw(raw, 1.25))[::2]))
+    assert len(seqs[2]) == 125 and len(seqs[4]) == 80

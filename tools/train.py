@@ -206,6 +206,9 @@ def parse(argv=None):
                          "original's plain MSE of normalized values (dim_weights())")
     ap.add_argument("--mirror", action="store_true",
                     help="also train on every file's left-right reflection (data.mirror_raw)")
+    ap.add_argument("--speeds", default="",
+                    help="comma-separated tempo factors, e.g. 0.9,1.1: also train on every file "
+                         "played that much faster (data.resample_raw), each as one more sequence")
     ap.add_argument("--phases", type=int, choices=(1, 2), default=1,
                     help="2: also train on every file's odd rows (augmentation, not in the original)")
     ap.add_argument("--seed", type=int, default=0)
@@ -247,10 +250,11 @@ def main(argv=None):
         saved.setdefault("init", "pytorch")
         saved.setdefault("raw_weight", 0.0)
         saved.setdefault("mirror", False)
+        saved.setdefault("speeds", "")
         saved.setdefault("val_windows", 8)  # best_val is only comparable with the same windows
         for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
                   "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init",
-                  "raw_weight", "mirror"):
+                  "raw_weight", "mirror", "speeds"):
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -260,7 +264,13 @@ def main(argv=None):
     np.random.seed(args.seed)
     torch.manual_seed(args.seed)
 
-    ds = D.load_train(args.data, phases=args.phases, mirror=args.mirror)
+    try:
+        speeds = [float(v) for v in args.speeds.split(",") if v.strip()]
+    except ValueError:
+        raise SystemExit(f"train.py: --speeds {args.speeds!r}: expected comma-separated numbers")
+    if any(not 0.5 <= v <= 2.0 for v in speeds):
+        raise SystemExit(f"train.py: --speeds {args.speeds}: every factor must be in [0.5, 2]")
+    ds = D.load_train(args.data, phases=args.phases, mirror=args.mirror, speeds=speeds)
     st = ds.stats
     cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, classes=list(D.ACTIONS), padding="valid",
                  dataset="cmu")
