@@ -10,6 +10,7 @@
 
 #include "convmotion/convmotion.hpp"
 #include "csv.hpp"
+#include "kernels/packed_gemm.hpp"
 #include "safetensors.hpp"
 #include "testing.hpp"
 
@@ -201,6 +202,13 @@ TEST(CliInfo, PrintsConfigParametersTensorsAndCost) {
   for (const auto& t : f.model->tensors())
     EXPECT_NE(r.out.find("  " + t.name + "  " + t.dtype), std::string::npos) << t.name;
   for (const std::string& k : c.classes) EXPECT_NE(r.out.find(k), std::string::npos) << k;
+}
+
+TEST(CliVersion, NamesTheVersionAndTheGemmBodyThisCpuRuns) {
+  const CommandResult r = motionpred("--version");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string body = convmotion::kernels::gemm_kernel_name(convmotion::kernels::active_gemm_kernel());
+  EXPECT_EQ(r.out, std::string("motionpred ") + CONVMOTION_VERSION + " (GEMM: " + body + ")\n");
 }
 
 TEST(CliInfo, JsonParses) {
