@@ -158,19 +158,23 @@ class Dataset:
     train: dict = field(default_factory=dict)
     train_files: dict = field(default_factory=dict)
     raw_train_frames: int = 0
+    # train/walking_extra sequences (normalized with the statistics above), trained on as
+    # "walking" when extra_walking > 0; empty unless load_train(extra_walking=True)
+    extra: list = field(default_factory=list)
 
-    def sampler(self, seed: int = 0):
-        return WindowSampler(self, seed)
+    def sampler(self, seed: int = 0, extra_p: float = 0.0):
+        return WindowSampler(self, seed, extra_p=extra_p)
 
 
 def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirror: bool = False,
-               speeds=()) -> Dataset:
+               speeds=(), extra_walking: bool = False) -> Dataset:
     """phases=2 also keeps each training file's odd rows (raw[1::2]) as a second sequence:
     the same motion at the same frame rate, sampled half a frame later (augmentation; the
     original uses the even rows only). mirror=True adds each sequence's left-right
     reflection (mirror_raw) as one more sequence of the same action. Each factor in speeds
     adds the file played that much faster (resample_raw; 0.9 = slower), and its reflection
-    when mirror is set. Statistics are over the original raw frames either way."""
+    when mirror is set. extra_walking=True also loads train/walking_extra (with the same
+    variants) into Dataset.extra. Statistics are over the original raw frames either way."""
     if phases not in (1, 2):
         raise ValueError(f"phases must be 1 or 2, got {phases}")
     speeds = [float(v) for v in speeds if float(v) != 1.0]
@@ -186,20 +190,35 @@ def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirro
     stats = compute_stats(allraw)
     variants = (lambda r: r, mirror_raw) if mirror else (lambda r: r,)
     timed = lambda r: [r] + [resample_raw(r, v) for v in speeds]  # noqa: E731
-    train = {a: [stats.normalize(v(t)[p::2]) for r in raws[a] for t in timed(r) for p in range(phases) for v in variants]
-             for a in raws}
+    expand = lambda rs: [stats.normalize(v(t)[p::2]) for r in rs for t in timed(r) for p in range(phases)  # noqa: E731
+                         for v in variants]
+    train = {a: expand(raws[a]) for a in raws}
+    extra = []
+    if extra_walking:
+        fs = list_files(root, "train", "walking_extra")
+        if not fs:
+            raise FileNotFoundError(f"no training data under {root}/train/walking_extra")
+        extra = expand([read_raw(f) for f in fs])
     return Dataset(root=root, stats=stats, train=train, train_files=files,
-                   raw_train_frames=int(allraw.shape[0]))
+                   raw_train_frames=int(allraw.shape[0]), extra=extra)
 
 
 class WindowSampler:
     """Random training windows, as the original get_batch: a training file chosen
     uniformly (every file equally likely, whatever its length or action), then a
-    uniformly random start; 75 consecutive (subsampled) frames."""
+    uniformly random start; 75 consecutive (subsampled) frames. With extra_p > 0, each
+    window comes with that probability from a Dataset.extra sequence instead (uniform over
+    those), labelled walking."""
 
-    def __init__(self, ds: Dataset, seed: int = 0, length: int = WINDOW):
+    def __init__(self, ds: Dataset, seed: int = 0, length: int = WINDOW, extra_p: float = 0.0):
+        if not 0.0 <= extra_p < 1.0:
+            raise ValueError(f"extra_p {extra_p}: must be in [0, 1)")
+        if extra_p > 0 and not ds.extra:
+            raise ValueError("extra_p > 0 but the dataset has no extra sequences (load_train(extra_walking=True))")
         self.ds = ds
         self.length = length
+        self.extra_p = extra_p
+        self.extra = [s for s in ds.extra if len(s) >= length]
         self.rng = np.random.RandomState(seed)
         self.items = []  # (class id, sequence)
         for a, seqs in ds.train.items():
@@ -215,7 +234,10 @@ class WindowSampler:
         x = np.empty((n, self.length, D), dtype=np.float32)
         y = np.empty(n, dtype=np.int64)
         for i in range(n):
-            cid, _, s = self.items[self.rng.randint(len(self.items))]
+            if self.extra_p > 0 and self.rng.random_sample() < self.extra_p:
+                cid, s = ACTIONS.index("walking"), self.extra[self.rng.randint(len(self.extra))]
+            else:
+                cid, _, s = self.items[self.rng.randint(len(self.items))]
             st = self.rng.randint(0, len(s) - self.length + 1)
             x[i] = s[st:st + self.length]
             y[i] = cid

@@ -202,3 +202,25 @@ def test_speeds_add_each_files_retimed_copy_and_its_reflection(tmp_path):
     assert np.allclose(seqs[2], plain.stats.normalize(D.resample_raw(raw, 0.8)[::2]))
     assert np.allclose(seqs[5], plain.stats.normalize(D.mirror_raw(D.resample_raw(raw, 1.25))[::2]))
     assert len(seqs[2]) == 125 and len(seqs[4]) == 80
+
+
+def test_extra_walking_windows_come_from_train_walking_extra_as_walking_at_the_given_rate(tmp_path):
+    import numpy as np
+    import pytest
+    import data as D
+    rng = np.random.default_rng(5)
+    for a, n in (("running", 2), ("walking_extra", 3)):
+        os.makedirs(tmp_path / "train" / a)
+        for k in range(n):
+            np.savetxt(tmp_path / "train" / a / f"{a}_{k + 1}.txt", rng.normal(0, 1, (200, D.RAW_DIM)) + (k + 10 * (a == "walking_extra")),
+                       delimiter=",")
+    plain = D.load_train(str(tmp_path))
+    ds = D.load_train(str(tmp_path), extra_walking=True)
+    assert np.array_equal(ds.stats.mean, plain.stats.mean)  # walking_extra is not in the statistics
+    assert len(ds.extra) == 3 and "walking_extra" not in ds.train
+    x, y = ds.sampler(0, extra_p=0.3).batch(2000)
+    from_extra = x.mean(axis=(1, 2)) > plain.stats.normalize(np.full(D.RAW_DIM, 5.0)).mean()
+    assert np.all(y[from_extra] == D.ACTIONS.index("walking")) and np.all(y[~from_extra] == D.ACTIONS.index("running"))
+    assert abs(from_extra.mean() - 0.3) < 0.04
+    with pytest.raises(ValueError, match="extra"):
+        plain.sampler(0, extra_p=0.3)

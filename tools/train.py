@@ -209,6 +209,9 @@ def parse(argv=None):
     ap.add_argument("--speeds", default="",
                     help="comma-separated tempo factors, e.g. 0.9,1.1: also train on every file "
                          "played that much faster (data.resample_raw), each as one more sequence")
+    ap.add_argument("--extra-walking", type=float, default=0.0,
+                    help="probability that a training window comes from train/walking_extra (as walking; "
+                         "with --mirror and --speeds applied to it too); 0 = the original data only")
     ap.add_argument("--phases", type=int, choices=(1, 2), default=1,
                     help="2: also train on every file's odd rows (augmentation, not in the original)")
     ap.add_argument("--seed", type=int, default=0)
@@ -251,10 +254,11 @@ def main(argv=None):
         saved.setdefault("raw_weight", 0.0)
         saved.setdefault("mirror", False)
         saved.setdefault("speeds", "")
+        saved.setdefault("extra_walking", 0.0)
         saved.setdefault("val_windows", 8)  # best_val is only comparable with the same windows
         for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
                   "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init",
-                  "raw_weight", "mirror", "speeds"):
+                  "raw_weight", "mirror", "speeds", "extra_walking"):
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -270,7 +274,10 @@ def main(argv=None):
         raise SystemExit(f"train.py: --speeds {args.speeds!r}: expected comma-separated numbers")
     if any(not 0.5 <= v <= 2.0 for v in speeds):
         raise SystemExit(f"train.py: --speeds {args.speeds}: every factor must be in [0.5, 2]")
-    ds = D.load_train(args.data, phases=args.phases, mirror=args.mirror, speeds=speeds)
+    if not 0.0 <= args.extra_walking < 1.0:
+        raise SystemExit(f"train.py: --extra-walking {args.extra_walking}: must be in [0, 1)")
+    ds = D.load_train(args.data, phases=args.phases, mirror=args.mirror, speeds=speeds,
+                      extra_walking=args.extra_walking > 0)
     st = ds.stats
     cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, classes=list(D.ACTIONS), padding="valid",
                  dataset="cmu")
@@ -287,7 +294,7 @@ def main(argv=None):
         if args.init == "xavier":
             xavier_init(disc)
         dopt = torch.optim.Adam(disc.parameters(), lr=args.lr)
-    sampler = ds.sampler(args.seed)
+    sampler = ds.sampler(args.seed, extra_p=args.extra_walking)
     drop_gen = np.random.default_rng(args.seed + 1)
     n_drop = swap_dropout(model, drop_gen) + (swap_dropout(disc, drop_gen) if disc is not None else 0)
     val_seqs = E.validation_sequences(args.data, st)
