@@ -94,6 +94,16 @@ def verdict(report):
     return "\n".join(lines)
 
 
+def machine():
+    """This machine's CPU model name (lscpu), or "?"."""
+    try:
+        return [l.split(":", 1)[1].strip() for l in
+                subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
+                if l.startswith("Model name")][0]
+    except (OSError, IndexError):
+        return "?"
+
+
 def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
     """One training stage of weights/provenance.json, from a train.py run's status.json and
     train.log: the arguments of the log's "start: {...}" line (a later --resume logs none, so
@@ -115,7 +125,8 @@ def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
                                ("phases", "--phases", 1), ("raw_weight", "--raw-weight", 0.0),
                                ("cls_weight", "--cls-weight", None), ("seed", "--seed", None),
                                ("threads", "--threads", None), ("val_every", "--val-every", 1000),
-                               ("val_windows", "--val-windows", 8)):
+                               ("val_windows", "--val-windows", 8), ("speeds", "--speeds", ""),
+                               ("extra_walking", "--extra-walking", 0.0)):
         if key == "data" and os.path.normpath(a.get(key, "")).endswith(os.path.join("shared", "data", "cmu_mocap")):
             continue  # the default root, wherever the checkout is
         if key == "adv_weight" and not a.get("adversarial"):
@@ -135,7 +146,8 @@ def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
         "elapsed_h": round(status.get("elapsed_s", 0) / 3600, 2),
         "log_first": stamps[0] if stamps else "?", "log_last": stamps[-1] if stamps else "?",
         "val_windows": a.get("val_windows", 8), "l2_on": a.get("l2_on"), "adversarial": a.get("adversarial"),
-        "cls_weight": a.get("cls_weight"), "mirror": bool(a.get("mirror")),
+        "cls_weight": a.get("cls_weight"), "mirror": bool(a.get("mirror")), "speeds": a.get("speeds", ""),
+        "extra_walking": a.get("extra_walking", 0.0), "machine": machine(),
         "val_history": [{"step": v["step"], "val": round(v["val"], 4)} for v in status.get("val_history", [])],
     }
 
@@ -161,7 +173,7 @@ def training_section(prov, cpu):
 - Command: `{st['command']}`{init}{(chr(10) + "  (" + st['note'] + ")") if st.get('note') else ""}
 - Iterations: {reached}; the weights passed on are those of step {st['exported_step']:,}
   (`best.pt`: best validation).
-- Wall time: {st['elapsed_h']:.1f} h (log from {st['log_first']} to {st['log_last']}, pauses included), on {cpu}
+- Wall time: {st['elapsed_h']:.1f} h (log from {st['log_first']} to {st['log_last']}, pauses included), on {st.get('machine', cpu)}
   (2 vCPUs, shared with builds).
 - Validation ({windows} windows per file):
 
@@ -197,12 +209,7 @@ def main():
     report64 = json.load(open(args.eval64)) if args.eval64 else None
     prov = json.load(open(args.provenance))
     last = prov["stages"][-1]
-    cpu = "?"
-    try:
-        cpu = [l.split(":", 1)[1].strip() for l in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
-               if l.startswith("Model name")][0]
-    except (OSError, IndexError):
-        pass
+    cpu = machine()  # for stages recorded before they named their machine
     total_h = sum(st["elapsed_h"] for st in prov["stages"])
     mirrored = [i + 1 for i, st in enumerate(prov["stages"]) if st.get("mirror")]
     mirror_text = ("" if not mirrored else f"""
