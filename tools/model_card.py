@@ -216,6 +216,14 @@ def main():
   Stage {", ".join(map(str, mirrored))} also trains on every file's left-right reflection
   (`--mirror`, `data.mirror_raw`: the motion reflected through the vertical x = 0 plane, left
   and right joints swapped); the statistics stay those of the original frames.""")
+    extra = [(i + 1, st["extra_walking"]) for i, st in enumerate(prov["stages"]) if st.get("extra_walking")]
+    if extra:
+        mirror_text += "".join(f"""
+  Stage {i} also draws {100 * p:.0f} % of its windows from the 40 `train/walking_extra` files
+  (19,981 raw frames, labelled walking; `--extra-walking {p}`), not in the statistics. Its
+  validation is then no longer independent of the training data (`test/walking_extra` takes
+  are walks like those), so it overstates the gain for the other actions; the test figures
+  below are the measure.""" for i, p in extra)
 
     card = f"""# weights/cmu.safetensors: ConvSeq2Seq for CMU motion capture
 
