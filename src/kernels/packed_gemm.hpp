@@ -39,6 +39,26 @@ struct Epilogue {
 // Threads splitting a GEMM's panels split it in groups of this many.
 constexpr int panels_per_tile(int rows) { return rows <= 1 ? 8 : rows <= 3 ? 4 : 2; }
 
+// How the vector bodies cut m rows into tiles of at most full_rows: full tiles, except that
+// a remainder of 1-3 rows is merged with the last full tile into two tiles of near-equal
+// height, so that no tile is a latency-bound 2-6 chains. Calls tile(first_row, rows) in
+// order. (ISA-free, so both bodies share it.)
+template <class Tile>
+inline void split_rows(int m, int full_rows, Tile&& tile) {
+  const int rest = m % full_rows;
+  const int full = (m > full_rows && rest > 0 && rest < 4) ? m / full_rows - 1 : m / full_rows;
+  int i = 0;
+  for (; i < full * full_rows; i += full_rows) tile(i, full_rows);
+  int left = m - i;
+  if (left > full_rows) {
+    const int first = (left + 1) / 2;
+    tile(i, first);
+    i += first;
+    left -= first;
+  }
+  if (left > 0) tile(i, left);
+}
+
 // b is K x N row-major.
 PackedMatrix pack_b(const float* b, int k, int n);
 

@@ -121,18 +121,7 @@ void rows(int m, const float* const* a, float* const* c, const TileArgs& t) {
     for (int i = 0; i < m; i += kRows)
       tile_of<P, kRows>(std::min(kRows, m - i), a + static_cast<size_t>(i) * t.segments, c + i, t);
   } else {
-    const int rest = m % kRowsAvx2;
-    const int full = (m > kRowsAvx2 && rest > 0 && rest < 4) ? m / kRowsAvx2 - 1 : m / kRowsAvx2;
-    int i = 0;
-    for (; i < full * kRowsAvx2; i += kRowsAvx2) tile<kRowsAvx2, 1>(a + static_cast<size_t>(i) * t.segments, c + i, t);
-    int left = m - i;
-    if (left > kRowsAvx2) {
-      const int first = (left + 1) / 2;
-      tile_of<1, kRowsAvx2>(first, a + static_cast<size_t>(i) * t.segments, c + i, t);
-      i += first;
-      left -= first;
-    }
-    if (left > 0) tile_of<1, kRowsAvx2>(left, a + static_cast<size_t>(i) * t.segments, c + i, t);
+    split_rows(m, kRowsAvx2, [&](int i, int r) { tile_of<1, kRowsAvx2>(r, a + static_cast<size_t>(i) * t.segments, c + i, t); });
   }
 }
 

@@ -112,19 +112,7 @@ void rows(int m, const float* const* a, float* const* c, const TileArgs& t) {
     for (int i = 0; i < m; i += kRows)
       tile_of<P, kRows>(std::min(kRows, m - i), a + static_cast<size_t>(i) * t.segments, c + i, t);
   } else {
-    const int rest = m % kTileRows;
-    const int full = (m > kTileRows && rest > 0 && rest < 4) ? m / kTileRows - 1 : m / kTileRows;
-    int i = 0;
-    for (; i < full * kTileRows; i += kTileRows)
-      run_tile<kTileRows, P>(a + static_cast<size_t>(i) * t.segments, c + i, t);
-    int left = m - i;
-    if (left > kTileRows) {
-      const int first = (left + 1) / 2;
-      tile_of<P, kTileRows>(first, a + static_cast<size_t>(i) * t.segments, c + i, t);
-      i += first;
-      left -= first;
-    }
-    if (left > 0) tile_of<P, kTileRows>(left, a + static_cast<size_t>(i) * t.segments, c + i, t);
+    split_rows(m, kTileRows, [&](int i, int r) { tile_of<P, kTileRows>(r, a + static_cast<size_t>(i) * t.segments, c + i, t); });
   }
 }
 
