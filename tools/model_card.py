@@ -10,7 +10,7 @@ prints; weights/provenance.json lists the training stages); nothing is typed in 
 A stage is made from a train.py run's own files:
 
     python3 tools/model_card.py stage --status RUN/status.json --log RUN/train.log \
-        --title "..." --exported-step N [--init-sha256 SHA] > stage.json
+        --title "..." --exported-step N [--exported best|ema] [--init-sha256 SHA] > stage.json
 
 Standard library only.
 """
@@ -104,11 +104,12 @@ def machine():
         return "?"
 
 
-def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
+def stage_from_run(status_path, log_path, title, exported_step, init_sha=None, exported="best"):
     """One training stage of weights/provenance.json, from a train.py run's status.json and
     train.log: the arguments of the log's "start: {...}" line (a later --resume logs none, so
     flags changed at a resume must go into the stage's "note"), steps, wall time, validation
-    history."""
+    history (with the EMA's figure beside each step's, from the log's "EMA(...)" lines, when
+    the run kept one). exported: "best" (best.pt) or "ema" (best_ema.pt) passed the stage on."""
     status = json.load(open(status_path))
     log = open(log_path).read().splitlines()
     start = next(l for l in log if "start: {" in l)
@@ -138,6 +139,12 @@ def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
             flags.append(flag)
     flags.append(f"--out {a['out']}")
     stamps = [re.match(r"\[(.*?)\]", l).group(1) for l in (log[0], log[-1]) if l.startswith("[")]
+    ema_at = {int(m.group(1)): float(m.group(2)) for m in
+              (re.search(r"val step (\d+): EMA\([^)]*\).*? mean ([0-9.]+)", l) for l in log) if m}
+    if exported not in ("best", "ema"):
+        raise SystemExit(f"model_card.py stage: --exported {exported}: must be best or ema")
+    if exported == "ema" and exported_step not in ema_at:
+        raise SystemExit(f"model_card.py stage: {log_path}: no EMA validation at step {exported_step}")
     return {
         "title": title,
         "command": "tools/.venv/bin/python tools/train.py " + " ".join(flags),
@@ -148,7 +155,10 @@ def stage_from_run(status_path, log_path, title, exported_step, init_sha=None):
         "val_windows": a.get("val_windows", 8), "l2_on": a.get("l2_on"), "adversarial": a.get("adversarial"),
         "cls_weight": a.get("cls_weight"), "mirror": bool(a.get("mirror")), "speeds": a.get("speeds", ""),
         "extra_walking": a.get("extra_walking", 0.0), "machine": machine(),
-        "val_history": [{"step": v["step"], "val": round(v["val"], 4)} for v in status.get("val_history", [])],
+        "exported": exported,
+        "val_history": [dict({"step": v["step"], "val": round(v["val"], 4)},
+                             **({"ema": round(ema_at[v["step"]], 4)} if v["step"] in ema_at else {}))
+                        for v in status.get("val_history", [])],
     }
 
 
@@ -171,8 +181,8 @@ def training_section(prov, cpu):
         out.append(f"""### Stage {i + 1}: {st['title']}
 
 - Command: `{st['command']}`{init}{(chr(10) + "  (" + st['note'] + ")") if st.get('note') else ""}
-- Iterations: {reached}; the weights passed on are those of step {st['exported_step']:,}
-  (`best.pt`: best validation).
+- Iterations: {reached}; the weights passed on are {"the exponential moving average of the weights at step" if st.get("exported") == "ema" else "those of step"} {st['exported_step']:,}
+  ({"`best_ema.pt`: the EMA's best validation" if st.get("exported") == "ema" else "`best.pt`: best validation"}).
 - Wall time: {st['elapsed_h']:.1f} h (log from {st['log_first']} to {st['log_last']}, pauses included), on {st.get('machine', cpu)}
   (2 vCPUs, shared with builds).
 - Validation ({windows} windows per file):
@@ -191,8 +201,11 @@ def main():
         ap.add_argument("--title", required=True)
         ap.add_argument("--exported-step", type=int, required=True)
         ap.add_argument("--init-sha256", help="sha256 of the format-v1 file the run started from")
+        ap.add_argument("--exported", default="best", choices=("best", "ema"),
+                        help="which checkpoint was exported: best.pt or best_ema.pt")
         a = ap.parse_args(sys.argv[2:])
-        print(json.dumps(stage_from_run(a.status, a.log, a.title, a.exported_step, a.init_sha256), indent=1))
+        print(json.dumps(stage_from_run(a.status, a.log, a.title, a.exported_step, a.init_sha256, a.exported),
+                         indent=1))
         return
     ap = argparse.ArgumentParser()
     ap.add_argument("--weights", default="weights/cmu.safetensors")

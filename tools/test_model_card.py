@@ -41,3 +41,25 @@ def test_stage_from_run_keeps_every_changed_flag_and_the_old_l2_default(tmp_path
                  "--eta 0.9", "--ema 0.999", "--adv-weight 0.02", "--anneal", "--l2-on all"):
         assert flag in st["command"], flag
     assert st["l2_on"] == "all" and st["steps"] == 10 and st["val_history"] == []
+
+
+def test_stage_from_run_records_the_ema_figures_from_the_log_and_which_checkpoint_was_exported(tmp_path):
+    args = {"out": "/runs/e", "iters": 1000, "ema": 0.999, "anneal": True, "adversarial": False, "seed": 3}
+    (tmp_path / "train.log").write_text(
+        f"[2026-12-17 23:29:50] start: {args!r}\n"
+        "[2026-12-17 23:34:21] val step 500: walking_extra (64 windows) mean 0.3811 [0.222] (best) (8.9 s)\n"
+        "[2026-12-17 23:34:30] val step 500: EMA(0.999) walking_extra (64 windows) mean 0.3759 [0.221] (best)\n"
+        "[2026-12-17 23:38:21] val step 1000: walking_extra (64 windows) mean 0.3800 [0.222] (best) (8.9 s)\n")
+    (tmp_path / "status.json").write_text(json.dumps({
+        "step": 1000, "iters": 1000, "elapsed_s": 500.0,
+        "val_history": [{"step": 500, "val": 0.3811}, {"step": 1000, "val": 0.38}]}))
+    st = model_card.stage_from_run(str(tmp_path / "status.json"), str(tmp_path / "train.log"), "t", 500,
+                                   exported="ema")
+    assert st["val_history"] == [{"step": 500, "val": 0.3811, "ema": 0.3759}, {"step": 1000, "val": 0.38}]
+    assert st["exported"] == "ema" and "--ema 0.999" in st["command"] and "--anneal" in st["command"]
+    try:  # no EMA validation at step 1000: exporting "its" EMA is a mistake
+        model_card.stage_from_run(str(tmp_path / "status.json"), str(tmp_path / "train.log"), "t", 1000,
+                                  exported="ema")
+        raise AssertionError("expected SystemExit")
+    except SystemExit as e:
+        assert "no EMA validation at step 1000" in str(e)
