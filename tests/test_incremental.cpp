@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "convmotion/convmotion.hpp"
 #include "incremental.hpp"
@@ -214,6 +215,51 @@ TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
   Forecaster forecaster(model, 1, 1);
   forecaster.forecast(seeds, 1, 25);
   EXPECT_EQ(forecaster.executed_multiply_adds(), engine.multiply_adds());
+}
+
+// What the valid-padding network reads of its seed (CMU geometry: D = 70, 50 / 49 / 20,
+// kernel 2 x 7, stride 2). Along dims, conv2 reads conv1 columns 0..30 of 32, i.e. dims
+// 0..66: the last three normalized dims never reach either encoder and enter a forecast only
+// through the residual (the last seed frame, which is not perturbed here). Along time, the
+// long-term encoder's conv1 reads frames 0..47 of its 49, and the first short-term window's
+// conv3 reads frames 30..45: seed frame 48 first matters for the fourth predicted frame.
+TEST(WhatTheNetworkSees, CmuGeometryNeverReadsTheLastThreeDimsAndReadsFrame48FromStep3On) {
+  testing::TempDir dir;
+  const nlohmann::json config = cmu_geometry_config();
+  const testing::TensorFileSpec spec = testing::random_model(config, 3);
+  const std::string path = dir.path("model.safetensors");
+  testing::write_bytes(path, testing::serialize(spec));
+  const auto model = Model::load(path);
+  const testing::RawTensor& dims_tensor = spec.tensors.at("norm.dims_to_use");
+  std::vector<int64_t> dims(dims_tensor.bytes.size() / sizeof(int64_t));
+  std::memcpy(dims.data(), dims_tensor.bytes.data(), dims_tensor.bytes.size());
+  ASSERT_EQ(dims.size(), 70u);
+  const int raw_dim = 117, horizon = 25;
+  const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
+  Forecaster forecaster(model, 1, 1);
+  const std::vector<float> base = forecaster.forecast(seeds, 1, horizon);
+  const auto frame_of = [&](const std::vector<float>& out, int t) {
+    return std::vector<float>(out.begin() + t * raw_dim, out.begin() + (t + 1) * raw_dim);
+  };
+
+  std::vector<float> last_dims = seeds;  // the last three normalized dims, frames 0..48
+  for (int t = 0; t < 49; ++t)
+    for (int d = 67; d < 70; ++d) last_dims[static_cast<size_t>(t * raw_dim + dims[d])] += 0.5f;
+  EXPECT_EQ(forecaster.forecast(last_dims, 1, horizon), base);
+
+  std::vector<float> dim66 = seeds;  // one dim further in: read, so the forecast moves
+  for (int t = 0; t < 49; ++t) dim66[static_cast<size_t>(t * raw_dim + dims[66])] += 0.5f;
+  EXPECT_NE(forecaster.forecast(dim66, 1, horizon), base);
+
+  std::vector<float> frame48 = seeds;
+  for (int64_t d : dims) frame48[static_cast<size_t>(48 * raw_dim + d)] += 0.5f;
+  const std::vector<float> moved = forecaster.forecast(frame48, 1, horizon);
+  for (int t = 0; t < 3; ++t) EXPECT_EQ(frame_of(moved, t), frame_of(base, t)) << "predicted frame " << t;
+  EXPECT_NE(frame_of(moved, 3), frame_of(base, 3));
+
+  std::vector<float> frame47 = seeds;  // read by the long-term encoder from the first step
+  for (int64_t d : dims) frame47[static_cast<size_t>(47 * raw_dim + d)] += 0.5f;
+  EXPECT_NE(frame_of(forecaster.forecast(frame47, 1, horizon), 0), frame_of(base, 0));
 }
 
 TEST(Incremental, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {

@@ -304,6 +304,13 @@ With 64 windows per action (`--windows 64`), mean ± 95% interval; less noisy th
 - The `running` test file is short (82 frames after taking every second row): its 8
   windows nearly coincide.
 - 8 windows per action make single cells noisy (see the 64-window table).
+- What the network reads of a seed (the SPEC's valid-padding geometry at D = 70, pinned by
+  `WhatTheNetworkSees.CmuGeometryNeverReadsTheLastThreeDimsAndReadsFrame48FromStep3On`):
+  neither encoder reads the last three normalized dims (raw columns 111-113, the last
+  joint), which follow the last seed frame plus what the decoder infers from the other
+  joints; and the first three predicted frames do not depend on seed frame 48 (the long-term
+  encoder reads frames 0-47, the first short-term window frames 30-45; frame 49 enters
+  through the residual).
 """
     with open(args.out, "w") as f:
         f.write(card)
