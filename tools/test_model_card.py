@@ -3,6 +3,8 @@ import json
 import os
 import sys
 
+import pytest
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import model_card  # noqa: E402
 
@@ -57,9 +59,6 @@ def test_stage_from_run_records_the_ema_figures_from_the_log_and_which_checkpoin
                                    exported="ema")
     assert st["val_history"] == [{"step": 500, "val": 0.3811, "ema": 0.3759}, {"step": 1000, "val": 0.38}]
     assert st["exported"] == "ema" and "--ema 0.999" in st["command"] and "--anneal" in st["command"]
-    try:  # no EMA validation at step 1000: exporting "its" EMA is a mistake
+    with pytest.raises(SystemExit, match="no EMA validation at step 1000"):  # no EMA figure to export there
         model_card.stage_from_run(str(tmp_path / "status.json"), str(tmp_path / "train.log"), "t", 1000,
                                   exported="ema")
-        raise AssertionError("expected SystemExit")
-    except SystemExit as e:
-        assert "no EMA validation at step 1000" in str(e)

@@ -121,7 +121,8 @@ void rows(int m, const float* const* a, float* const* c, const TileArgs& t) {
     for (int i = 0; i < m; i += kRows)
       tile_of<P, kRows>(std::min(kRows, m - i), a + static_cast<size_t>(i) * t.segments, c + i, t);
   } else {
-    split_rows(m, kRowsAvx2, [&](int i, int r) { tile_of<1, kRowsAvx2>(r, a + static_cast<size_t>(i) * t.segments, c + i, t); });
+    split_rows(m, kRowsAvx2,
+               [&](int i, int r) { tile_of<1, kRowsAvx2>(r, a + static_cast<size_t>(i) * t.segments, c + i, t); });
   }
 }
 
