@@ -541,9 +541,12 @@ def write_doc(path, r):
         "float32 | `torch.set_num_threads(T)`, 1 inter-op thread |")
     add(f"| ONNX Runtime | `run_with_iobinding` on the exported graph ({r['onnx_exporter']}), preallocated "
         "output, normalized in/out, CPU EP, all graph optimizations | `intra_op_num_threads = T`, sequential |")
+    ov_default = str(r["ov_default_precision"])
+    ov_why = ("also this CPU's default" if ov_default.lower() in ("f32", "float32")
+              else f"this CPU's default is {ov_default}, which would not give the same forecast")
     add(f"| OpenVINO | `InferRequest.infer` (shared input/output memory) on the same ONNX graph reshaped to a "
-        f"static batch, `INFERENCE_PRECISION_HINT=f32` (this CPU's default is {r['ov_default_precision']}, "
-        "which would not give the same forecast), LATENCY hint, 1 stream | `INFERENCE_NUM_THREADS = T` |")
+        f"static batch, `INFERENCE_PRECISION_HINT=f32` ({ov_why}), LATENCY hint, 1 stream | "
+        "`INFERENCE_NUM_THREADS = T` |")
     add("")
     add("## Same forecast")
     add("")

@@ -183,7 +183,7 @@ def training_section(prov, cpu):
 - Command: `{st['command']}`{init}{(chr(10) + "  (" + st['note'] + ")") if st.get('note') else ""}
 - Iterations: {reached}; the weights passed on are {"the exponential moving average of the weights at step" if st.get("exported") == "ema" else "those of step"} {st['exported_step']:,}
   ({"`best_ema.pt`: the EMA's best validation" if st.get("exported") == "ema" else "`best.pt`: best validation"}).
-- Wall time: {st['elapsed_h']:.1f} h (log from {st['log_first']} to {st['log_last']}, pauses included), on {st.get('machine', cpu)}
+- Wall time: {st['elapsed_h']:.1f} h of training (the log runs from {st['log_first']} to {st['log_last']}, pauses between resumes included), on {st.get('machine', cpu)}
   (2 vCPUs, shared with builds).
 - Validation ({windows} windows per file):
 

@@ -152,6 +152,16 @@ def test_document_renders_every_section(tmp_path, with_micro):
         assert "What bounds batch 1" in text and "GFLOP per forecast" not in text
 
 
+@pytest.mark.parametrize("default, says", [("bf16", "this CPU's default is bf16, which would not give the same forecast"),
+                                            ("float32", "`INFERENCE_PRECISION_HINT=f32` (also this CPU's default)")])
+def test_openvino_precision_note_follows_the_cpus_default(tmp_path, default, says):
+    doc = tmp_path / "P.md"
+    compare.write_doc(str(doc), {**results(tmp_path, False), "ov_default_precision": default})
+    text = doc.read_text()
+    assert says in text
+    assert ("would not give the same forecast" in text) == (default != "float32")
+
+
 def test_plot_is_written(tmp_path):
     r = results(tmp_path, False)
     compare.write_plot(r["plot_path"], r)

@@ -68,7 +68,7 @@ CONVMOTION_API const char* convmotion_version(void);
  * Valid until the next failing call on this thread. */
 CONVMOTION_API const char* convmotion_last_error(void);
 
-/* A short fixed name for a status code ("ok", "argument", "not ready", ...). Static storage. */
+/* A short fixed name for a status code ("ok", "invalid argument", "not ready", ...). Static storage. */
 CONVMOTION_API const char* convmotion_status_name(int status);
 
 /* ---- Model ---------------------------------------------------------------------------- */

@@ -21,6 +21,6 @@ foreach(name model csv)
   endif()
 endforeach()
 
-# Regenerates corpus/ (not run by the build; see tests/fuzz/README.md).
+# Regenerates corpus/ (not run by the build; see docs/SECURITY.md, "Fuzzing").
 add_executable(fuzz_make_corpus make_corpus.cpp)
 target_link_libraries(fuzz_make_corpus PRIVATE convmotion_testing)
