@@ -49,6 +49,17 @@ std::string write_temp(const std::string& path, const std::string& content) {
 
 }  // namespace
 
+void check_output_location(const std::string& path) {
+  if (path == "-") return;
+  const size_t slash = path.find_last_of('/');
+  const std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  struct stat st {};
+  if (::stat(folder.c_str(), &st) != 0)
+    throw convmotion::Error(path + ": cannot create the output file: folder " + folder + ": " + errno_text());
+  if (!S_ISDIR(st.st_mode))
+    throw convmotion::Error(path + ": cannot create the output file: " + folder + " is not a folder");
+}
+
 void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files) {
   std::vector<std::string> temps;
   try {

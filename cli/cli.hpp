@@ -17,6 +17,11 @@ Run add_bench(CLI::App& app);
 Run add_eval(CLI::App& app);
 Run add_render(CLI::App& app);
 
+// Throws unless a file named `path` could be created: its folder exists and is a folder
+// ("-", stdout, always can). Called before any work, so that a mistyped output path fails at
+// once rather than after the forecast.
+void check_output_location(const std::string& path);
+
 // Writes `content` to `path` atomically (temporary file in the same folder, then rename):
 // on any error no file named `path` is created or changed. "-" writes to stdout.
 void write_file_atomic(const std::string& path, const std::string& content);

@@ -118,6 +118,7 @@ void run_predict(const PredictOptions& o) {
   std::vector<std::string> outputs;
   if (batch == 1) {
     if (is_directory(o.output)) throw convmotion::Error(o.output + ": is a directory (give a file name or -)");
+    check_output_location(o.output);
     outputs.push_back(o.output);
   } else {
     if (o.output == "-") throw convmotion::Error("--output -: several inputs need an output directory");

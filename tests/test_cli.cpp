@@ -379,9 +379,15 @@ TEST_F(CliBadInput, MissingInput) {
 TEST_F(CliBadInput, OutputDirectoryMissing) {
   testing::write_text(dir_.path("seed.csv"), seed_text());
   const std::string out = dir_.path("no/such/dir/out.csv");
-  const CommandResult r = motionpred("predict -q --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
+  // Found before any work: without -q the error is still the only line (no recognized action).
+  const CommandResult r = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
                                      " --output " + quote(out));
-  expect_one_line_error(r, {out + ": cannot create the output file"});
+  expect_one_line_error(r, {out + ": cannot create the output file: folder " + dir_.path("no/such/dir")});
+  // A path through a plain file.
+  const std::string through = dir_.path("seed.csv") + "/out.csv";
+  const CommandResult file = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
+                                        " --output " + quote(through));
+  expect_one_line_error(file, {through + ": cannot create the output file: " + dir_.path("seed.csv") + " is not a folder"});
   // Several inputs need an existing directory.
   const CommandResult batch = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
                                          " --input " + quote(dir_.path("seed.csv")) + " --output " + quote(dir_.path("no")));

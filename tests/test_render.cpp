@@ -689,6 +689,9 @@ TEST_F(RenderCli, StartEveryAndContinuation) {
 TEST_F(RenderCli, BadInputsGiveOneLineAndNoFile) {
   expect_error(render("-o " + dir.path("strip.jpg")), "unknown output type \".jpg\"", dir.path("strip.jpg"));
   expect_error(render("-o " + dir.path("strip")), "unknown output type", dir.path("strip"));
+  expect_error(render("-o " + dir.path("no/such/strip.svg")),
+               dir.path("no/such/strip.svg") + ": cannot create the output file: folder " + dir.path("no/such"),
+               dir.path("no/such/strip.svg"));
   expect_error(render("--truth " + dir.path("narrow.csv") + " -o " + dir.path("a.svg")),
                dir.path("narrow.csv") + ":1:", dir.path("a.svg"));
   expect_error(render("--truth " + dir.path("future.csv") + " --horizon 31 -o " + dir.path("a.svg")),
@@ -753,6 +756,9 @@ TEST_F(EvalPlotCli, BadPlotNameFailsBeforeTheEvaluation) {
   const auto r = eval("--plot " + dir.path("errors.jpg"));
   expect_error(r, "unknown output type \".jpg\" (.png or .svg)", dir.path("errors.jpg"));
   EXPECT_EQ(r.out, "");
+  const auto folder = eval("--plot " + dir.path("no/such/errors.png"));
+  expect_error(folder, dir.path("no/such/errors.png") + ": cannot create the output file: folder", dir.path("no"));
+  EXPECT_EQ(folder.out, "");  // no table: the evaluation never ran
   const auto m = eval("--plot " + dir.path("e.png") + " --plot-metric nope");
   EXPECT_EQ(m.exit_code, 2) << m.err;  // a command-line error
   EXPECT_FALSE(testing::file_exists(dir.path("e.png")));
