@@ -19,6 +19,7 @@ struct EvalOptions {
   int windows = 8;
   int threads = 0;
   bool json = false;
+  bool per_window = false;
   std::string plot;                   // error plot file (.png or .svg), empty: none
   std::string plot_metric = "euler";  // which metric the plot draws
 };
@@ -53,7 +54,8 @@ void run_eval(const EvalOptions& o) {
   const convmotion::eval::Report report = convmotion::eval::evaluate(model, o.model, opt);
   if (!o.plot.empty()) write_plot(report, o);
   // Nothing is printed until every action is done, so a failure leaves no partial table.
-  std::cout << (o.json ? convmotion::eval::format_json(report) : convmotion::eval::format_table(report));
+  std::cout << (o.json ? convmotion::eval::format_json(report, o.per_window)
+                       : convmotion::eval::format_table(report, o.per_window));
   std::cout.flush();
 }
 
@@ -83,6 +85,8 @@ Run add_eval(CLI::App& app) {
       ->check(CLI::IsMember({"euler", "mpjpe"}))
       ->capture_default_str();
   sub->add_flag("--json", o->json, "print one JSON object instead of the table");
+  sub->add_flag("--per-window", o->per_window,
+                "also print every window's own errors (its start, model and zero-velocity), after each action's mean");
   return [o] { run_eval(*o); };
 }
 

@@ -490,7 +490,7 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
 
 }  // namespace
 
-std::string format_table(const Report& rep) {
+std::string format_table(const Report& rep, bool per_window) {
   const bool with_ci = rep.windows > 8;
   const size_t cw = with_ci ? 14 : 8, name_w = 22, pred_w = 15;
   std::ostringstream out;
@@ -514,6 +514,19 @@ std::string format_table(const Report& rep) {
         const ErrorTable& t = a.errors[m][p];
         for (int f : rep.report_frames) out << pad(cell(t.mean(f), ci95(t, f), with_ci), cw, true);
         out << "\n";
+      }
+      if (!per_window) continue;
+      for (int w = 0; w < rep.windows; ++w) {
+        std::string label = "  #" + std::to_string(w);
+        if (!a.subactions.empty()) label += " sub " + std::to_string(a.subactions[static_cast<size_t>(w)]);
+        label += " start " + std::to_string(a.starts[static_cast<size_t>(w)]);
+        for (size_t p = 0; p < rep.predictors.size(); ++p) {
+          out << pad(p == 0 ? label : "", name_w, false) << pad(predictor_label(rep.predictors[p]), pred_w, false);
+          const ErrorTable& t = a.errors[m][p];
+          for (int f : rep.report_frames)
+            out << pad(cell(t.values[static_cast<size_t>(w) * t.horizon + f], 0.0, false), cw, true);
+          out << "\n";
+        }
       }
     }
     auto avg_rows = [&](const Average& avg, const std::string& label) {
@@ -540,7 +553,7 @@ std::string format_table(const Report& rep) {
   return out.str();
 }
 
-std::string format_json(const Report& rep) {
+std::string format_json(const Report& rep, bool per_window) {
   // Keys in the order written (protocol first, horizons 80 .. 1000), for people reading it.
   using json = nlohmann::ordered_json;
   const bool with_ci = rep.windows > 8;
@@ -573,6 +586,15 @@ std::string format_json(const Report& rep) {
         }
         ja[key(m, p)] = cells;
         if (with_ci) ja[key(m, p) + "_ci95"] = half;
+        if (!per_window) continue;
+        json windows = json::array();
+        for (int w = 0; w < t.windows; ++w) {
+          json one = json::object();
+          for (size_t k = 0; k < rep.report_frames.size(); ++k)
+            one[std::to_string(reported_ms()[k])] = t.values[static_cast<size_t>(w) * t.horizon + rep.report_frames[k]];
+          windows.push_back(one);
+        }
+        ja[key(m, p) + "_per_window"] = windows;
       }
     ja["starts"] = a.starts;
     if (!a.subactions.empty()) ja["subactions"] = a.subactions;

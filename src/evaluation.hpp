@@ -152,11 +152,14 @@ struct Average {
 Average average(const Report& report, const std::vector<std::string>& wanted);
 
 // Readable table (per action a row per predictor, then the averages); with more than 8
-// windows every cell shows mean +- the 95% half-width 1.96 sd / sqrt(N).
-std::string format_table(const Report& report);
+// windows every cell shows mean +- the 95% half-width 1.96 sd / sqrt(N). With per_window,
+// each action's rows are followed by every window's own errors ("#i start S"), which is
+// where an 8-window mean that one hard window dominates shows itself.
+std::string format_table(const Report& report, bool per_window = false);
 // {"protocol", "model", "data", "windows", "frame_ms", "horizons_ms", "actions": {action:
 // {"model": {"80": e, ...}, "zero_velocity": {...}, "starts": [...]} or "absent"},
-// "absent_files", "average", "average_5"}; "<key>_ci95" beside each entry when N > 8.
-std::string format_json(const Report& report);
+// "absent_files", "average", "average_5"}; "<key>_ci95" beside each entry when N > 8; with
+// per_window, "<key>_per_window": one {"80": e, ...} per window, in the order of "starts".
+std::string format_json(const Report& report, bool per_window = false);
 
 }  // namespace convmotion::eval

@@ -412,6 +412,35 @@ TEST(H36mEvaluation, SyntheticDatasetGivesTheExpectedWindowsAndZeroVelocityError
   EXPECT_EQ(got["average"]["actions"], (json{"walking", "eating"}));
 }
 
+// With per_window, each window's own zero-velocity errors are the analytic ones of its start,
+// and the table names each window's sub-action and start.
+TEST(H36mEvaluation, PerWindowEntriesAreEachWindowsOwnErrors) {
+  H36mFixture fx;
+  ev::Options o;
+  o.protocol = ev::Protocol::kH36m;
+  o.data_dir = fx.data();
+  o.threads = 2;
+  const ev::Report rep = ev::evaluate(convmotion::Model::load(fx.model), fx.model, o);
+  const json got = json::parse(ev::format_json(rep, true));
+  const json& w = got["actions"]["walking"];
+  const std::vector<int64_t> starts = w["starts"];
+  ASSERT_EQ(w["zero_velocity_per_window"].size(), 8u);
+  ASSERT_EQ(w["model_per_window"].size(), 8u);
+  auto a = [](int64_t frame) { return as_read(kCurve * static_cast<double>(frame * frame)); };
+  for (size_t i = 0; i < 8; ++i)
+    for (int ms : ev::reported_ms()) {
+      const int h = ms / 40 - 1;
+      EXPECT_NEAR(w["zero_velocity_per_window"][i][std::to_string(ms)].get<double>(),
+                  std::abs(a(starts[i] + 50 + h) - a(starts[i] + 49)), 1e-9)
+          << "window " << i << " at " << ms << " ms";
+    }
+  EXPECT_FALSE(json::parse(ev::format_json(rep))["actions"]["walking"].contains("model_per_window"));
+  const std::string table = ev::format_table(rep, true);
+  EXPECT_NE(table.find("  #0 sub 1 start 18 "), std::string::npos) << table;
+  EXPECT_NE(table.find("  #7 sub 2 start 25 "), std::string::npos) << table;
+  EXPECT_EQ(ev::format_table(rep).find("  #0 "), std::string::npos);
+}
+
 // The model rows recomputed window by window from the pieces, one forecast at a time.
 TEST(H36mEvaluation, ModelRowEqualsPerWindowRecomputation) {
   H36mFixture fx;
@@ -545,6 +574,44 @@ TEST(EvalCli, WindowsAbove8AddIntervalsToTheTable) {
   EXPECT_NE(r.out.find("20 windows per action"), std::string::npos);
   EXPECT_NE(r.out.find("+-"), std::string::npos);
   EXPECT_EQ(r.out.find("noisy"), std::string::npos);
+}
+
+// The per-window rows are the windows whose mean the action row shows: in the JSON, every
+// predictor's entries average to its cell; in the table, one row pair per window, by start.
+TEST(EvalCli, PerWindowRowsAreTheWindowsBehindEachMean) {
+  Cli cli;
+  REQUIRE_CLI(cli);
+  t::TempDir d;
+  std::filesystem::create_directories(d.path("test/soccer"));
+  t::write_text(d.path("test/soccer/soccer_1.txt"), cmu_rows(400));
+  const std::string args = "--model " + kSmallModel + " --data " + d.dir() + " --windows 12 --per-window";
+  const t::CommandResult r = cli.eval(args + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json soccer = json::parse(r.out)["actions"]["soccer"];
+  for (const char* p : {"model", "zero_velocity"}) {
+    const json& per = soccer[std::string(p) + "_per_window"];
+    ASSERT_EQ(per.size(), 12u) << p;
+    for (int ms : ev::reported_ms()) {
+      const std::string k = std::to_string(ms);
+      double sum = 0.0;
+      for (const json& one : per) sum += one[k].get<double>();
+      EXPECT_NEAR(sum / 12.0, soccer[p][k].get<double>(), 1e-12) << p << " " << ms << " ms";
+    }
+  }
+  const t::CommandResult table = cli.eval(args);
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  const std::vector<int64_t> starts = soccer["starts"];
+  for (size_t i = 0; i < starts.size(); ++i) {
+    const std::string label = "\n  #" + std::to_string(i) + " start " + std::to_string(starts[i]) + " ";
+    const size_t row = table.out.find(label);
+    ASSERT_NE(row, std::string::npos) << label << table.out;
+    char cell[16];
+    std::snprintf(cell, sizeof cell, "%.3f", soccer["model_per_window"][i]["80"].get<double>());
+    const std::string line = table.out.substr(row + 1, table.out.find('\n', row + 1) - row - 1);
+    EXPECT_NE(line.find(std::string(" model ")), std::string::npos) << line;
+    EXPECT_NE(line.find(cell), std::string::npos) << cell << " in " << line;
+  }
+  EXPECT_EQ(cli.eval("--model " + kSmallModel + " --data " + d.dir()).out.find("  #0 "), std::string::npos);
 }
 
 TEST(EvalCli, MissingDataFolderIsAOneLineError) {
