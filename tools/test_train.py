@@ -224,3 +224,66 @@ def test_extra_walking_windows_come_from_train_walking_extra_as_walking_at_the_g
     assert abs(from_extra.mean() - 0.3) < 0.04
     with pytest.raises(ValueError, match="extra"):
         plain.sampler(0, extra_p=0.3)
+
+
+def _synthetic_cmu_root(root):
+    """A tiny CMU-layout dataset: two training actions and one validation file, smooth
+    random motion (sines) in all 117 raw columns."""
+    import numpy as np
+    import data as D
+
+    rng = np.random.RandomState(7)
+
+    def motion(rows):
+        t = np.arange(rows)[:, None]
+        return 0.5 * np.sin(t * rng.uniform(0.01, 0.05, D.RAW_DIM) + rng.uniform(0, 6.28, D.RAW_DIM))
+
+    for action in ("walking", "jumping"):
+        d = root / "train" / action
+        d.mkdir(parents=True)
+        np.savetxt(d / f"{action}_1.txt", motion(220), delimiter=",")
+    v = root / "test" / "walking_extra"
+    v.mkdir(parents=True)
+    np.savetxt(v / "walking_extra_1.txt", motion(200), delimiter=",")
+    return str(root)
+
+
+def _run_args(data, out, iters, *extra):
+    return ["--data", data, "--out", str(out), "--iters", str(iters), "--batch", "2", "--val-every", "2",
+            "--val-windows", "1", "--log-every", "1", "--threads", "1", "--seed", "3", "--device", "cpu",
+            "--adversarial", "--ema", "0.9", *extra]
+
+
+def test_a_run_resumed_halfway_ends_with_the_weights_of_a_straight_run(tmp_path):
+    """Model, discriminator, both optimizers, the EMA and every random stream survive a
+    checkpoint on the device the run trains on (here the CPU): 2 + 2 steps == 4 steps."""
+    data = _synthetic_cmu_root(tmp_path / "data")
+    train.main(_run_args(data, tmp_path / "straight", 4))
+    train.main(_run_args(data, tmp_path / "halves", 2))
+    train.main(_run_args(data, tmp_path / "halves", 4, "--resume"))
+    a = torch.load(tmp_path / "straight" / "latest.pt", map_location="cpu", weights_only=False)
+    b = torch.load(tmp_path / "halves" / "latest.pt", map_location="cpu", weights_only=False)
+    assert a["step"] == b["step"] == 4
+    for part in ("model", "disc", "ema"):
+        assert a[part].keys() == b[part].keys()
+        for k in a[part]:
+            assert torch.equal(a[part][k], b[part][k]), f"{part}.{k}"
+    assert a["val_history"] == b["val_history"] and len(a["val_history"]) == 2
+    log = (tmp_path / "straight" / "train.log").read_text()
+    assert "device: cpu (1 threads)" in log
+
+
+def test_device_auto_is_the_cpu_without_a_gpu_and_cuda_then_a_one_line_error(tmp_path):
+    import pytest
+
+    if torch.cuda.is_available():
+        pytest.skip("a CUDA GPU is present")
+    assert train.resolve_device("auto") == torch.device("cpu")
+    assert train.resolve_device("cpu") == torch.device("cpu")
+    with pytest.raises(SystemExit) as e:
+        args = _run_args(_synthetic_cmu_root(tmp_path / "data"), tmp_path / "out", 2)
+        args[args.index("--device") + 1] = "cuda"
+        train.main(args)
+    assert str(e.value).startswith("train.py: --device cuda: PyTorch sees no CUDA GPU")
+    assert "\n" not in str(e.value)
+    assert not (tmp_path / "out" / "latest.pt").exists()

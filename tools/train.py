@@ -34,6 +34,13 @@ model and Adam state (or, given a format-v1 .safetensors such as weights/cmu.saf
 from its weights with a fresh Adam state); --anneal decays the learning rate linearly to 0
 at --iters instead of the staircase.
 
+Device: --device auto (the default) trains on the first CUDA GPU when PyTorch sees one,
+else on the CPU; --device cpu or cuda forces it (cuda without a GPU is an error). The model,
+the discriminator, their optimizers, every batch and the EMA live on that device; dropout
+masks are still drawn by the numpy generator, so a run's random stream is the same on both.
+Checkpoints load onto either device: a run may resume on another one (not bit for bit:
+GPU and CPU kernels round differently), and export.py reads them on the CPU.
+
 Outputs in --out (default tools/runs/cmu): latest.pt (every --ckpt-minutes, atomic),
 best.pt, train.log, status.json. Resume: the same command with --resume.
 Checkpoint layout: {"model", "config" (Config.to_json()), "norm" {mean,std,dims_to_use},
@@ -97,7 +104,7 @@ class FastDropout(nn.Module):
             return x
         keep = self.gen.random(tuple(x.shape), dtype=np.float32) >= self.p
         mask = torch.from_numpy(keep.astype(np.float32) * np.float32(1.0 / (1.0 - self.p)))
-        return x * mask.to(x.dtype)
+        return x * mask.to(device=x.device, dtype=x.dtype)
 
 
 def swap_dropout(module: nn.Module, gen: np.random.Generator) -> int:
@@ -216,6 +223,8 @@ def parse(argv=None):
                     help="2: also train on every file's odd rows (augmentation, not in the original)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto",
+                    help="auto: the first CUDA GPU when PyTorch sees one, else the CPU")
     ap.add_argument("--log-every", type=int, default=50)
     ap.add_argument("--val-every", type=int, default=1000)
     ap.add_argument("--val-windows", type=int, default=8, help="protocol windows per validation file")
@@ -235,9 +244,23 @@ def load_format_v1_weights(model, path, norm, data_root):
     model.load_state_dict(src_model.state_dict())
 
 
+def resolve_device(name: str) -> torch.device:
+    """--device -> a torch.device; cuda without a usable GPU is a one-line error."""
+    if name == "auto":
+        name = "cuda" if torch.cuda.is_available() else "cpu"
+    if name == "cuda" and not torch.cuda.is_available():
+        raise SystemExit("train.py: --device cuda: PyTorch sees no CUDA GPU here "
+                         f"(torch {torch.__version__}, built for CUDA {torch.version.cuda})")
+    return torch.device(name)
+
+
 def main(argv=None):
     args = parse(argv)
     torch.set_num_threads(args.threads)
+    dev = resolve_device(args.device)
+    if dev.type == "cuda":  # reproducible convolutions over the fastest ones
+        torch.backends.cudnn.benchmark = False
+        torch.backends.cudnn.deterministic = True
     if not args.bench:
         os.makedirs(args.out, exist_ok=True)
     log = Logger(os.path.join(args.out, "train.log")) if not args.bench else (lambda m: print(m, flush=True))
@@ -283,16 +306,18 @@ def main(argv=None):
                  dataset="cmu")
     if not 0.0 <= args.raw_weight <= 1.0:
         raise SystemExit(f"train.py: --raw-weight {args.raw_weight}: must be in [0, 1]")
-    err_w = dim_weights(st, args.raw_weight)
+    err_w = dim_weights(st, args.raw_weight).to(dev)
     model = ConvSeq2Seq(cfg)
     if args.init == "xavier":
         xavier_init(model)
+    model.to(dev)  # initialized on the CPU first, so the weights drawn are the same on every device
     opt = torch.optim.Adam(model.parameters(), lr=args.lr)
     disc = dopt = None
     if args.adversarial:
         disc = Discriminator(cfg)
         if args.init == "xavier":
             xavier_init(disc)
+        disc.to(dev)
         dopt = torch.optim.Adam(disc.parameters(), lr=args.lr)
     sampler = ds.sampler(args.seed, extra_p=args.extra_walking)
     drop_gen = np.random.default_rng(args.seed + 1)
@@ -317,6 +342,7 @@ def main(argv=None):
         drop_gen.bit_generator.state = ck["rng"]["dropout"]
         if ck.get("ema") is not None:
             ema, best_ema, ema_history = ck["ema"], ck["best_ema"], ck.get("ema_history", [])
+            ema = {k: v.to(dev) for k, v in ema.items()}
         log(f"resumed from {latest} at step {step} (best val {best_val:.4f})")
     elif args.init_from and args.init_from.endswith(".safetensors"):
         # A shipped model (format v1): weights only, so Adam starts fresh. Its statistics
@@ -342,6 +368,8 @@ def main(argv=None):
         log(f"{n_drop} dropout modules use FastDropout")
         log(f"model parameters {n_par}" + (f", discriminator {sum(p.numel() for p in disc.parameters())}"
                                           if disc is not None else ""))
+    log(f"device: {dev}" + (f" ({torch.cuda.get_device_name(dev)})" if dev.type == "cuda"
+                            else f" ({args.threads} threads)"))
 
     def checkpoint(path, elapsed):
         atomic_save({
@@ -360,7 +388,7 @@ def main(argv=None):
         ema = {k: v.detach().clone() for k, v in model.state_dict().items()}
     ema_model = None
     if args.ema > 0:
-        ema_model = ConvSeq2Seq(cfg)
+        ema_model = ConvSeq2Seq(cfg).to(dev)
 
     def status(elapsed, rate):
         atomic_json({"step": step, "iters": args.iters, "elapsed_s": round(elapsed, 1),
@@ -389,7 +417,7 @@ def main(argv=None):
             for g in dopt.param_groups:
                 g["lr"] = lr
             xb, yb = sampler.batch(args.batch)
-            x, y = torch.from_numpy(xb), torch.from_numpy(yb)
+            x, y = torch.from_numpy(xb).to(dev), torch.from_numpy(yb).to(dev)
             with torch.no_grad():
                 pred, _ = model(x[:, :SEED_LEN], HORIZON, targets=x[:, SEED_LEN:], eta=args.eta)
             fake = torch.cat([x[:, :SEED_LEN], pred], 1)
@@ -403,7 +431,7 @@ def main(argv=None):
             acc["d"] = acc.get("d", 0.0) + d_loss.item()
         # ---- generator step
         xb, yb = sampler.batch(args.batch)
-        x, y = torch.from_numpy(xb), torch.from_numpy(yb)
+        x, y = torch.from_numpy(xb).to(dev), torch.from_numpy(yb).to(dev)
         pred, logits = model(x[:, :SEED_LEN], HORIZON, targets=x[:, SEED_LEN:], eta=args.eta)
         mse = ((pred - x[:, SEED_LEN:]) ** 2 * err_w).mean() if args.raw_weight else F.mse_loss(pred, x[:, SEED_LEN:])
         l2 = l2_penalty(model, args.l2, args.l2_on)
