@@ -482,6 +482,13 @@ std::string pad(const std::string& s, size_t width, bool right) {
   return right ? std::string(width - s.size(), ' ') + s : s + std::string(width - s.size(), ' ');
 }
 
+// "  #i start S" (H3.6M: "  #i sub K start S"), i from 0 in the order of the draws.
+std::string window_label(const ActionResult& a, int w) {
+  std::string label = "  #" + std::to_string(w);
+  if (!a.subactions.empty()) label += " sub " + std::to_string(a.subactions[static_cast<size_t>(w)]);
+  return label + " start " + std::to_string(a.starts[static_cast<size_t>(w)]);
+}
+
 std::string join(const std::vector<std::string>& v, const char* sep) {
   std::string out;
   for (size_t i = 0; i < v.size(); ++i) out += (i ? sep : "") + v[i];
@@ -492,7 +499,11 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
 
 std::string format_table(const Report& rep, bool per_window) {
   const bool with_ci = rep.windows > 8;
-  const size_t cw = with_ci ? 14 : 8, name_w = 22, pred_w = 15;
+  const size_t cw = with_ci ? 14 : 8, pred_w = 15;
+  size_t name_w = 22;  // wider when a window's label needs it, so every column stays aligned
+  if (per_window)
+    for (const ActionResult& a : rep.actions)
+      for (int w = 0; a.present && w < rep.windows; ++w) name_w = std::max(name_w, window_label(a, w).size() + 1);
   std::ostringstream out;
   const Average all = average(rep, protocol_actions(rep.protocol));
   const std::vector<std::string>& subset = protocol_subset(rep.protocol);
@@ -517,9 +528,7 @@ std::string format_table(const Report& rep, bool per_window) {
       }
       if (!per_window) continue;
       for (int w = 0; w < rep.windows; ++w) {
-        std::string label = "  #" + std::to_string(w);
-        if (!a.subactions.empty()) label += " sub " + std::to_string(a.subactions[static_cast<size_t>(w)]);
-        label += " start " + std::to_string(a.starts[static_cast<size_t>(w)]);
+        const std::string label = window_label(a, w);
         for (size_t p = 0; p < rep.predictors.size(); ++p) {
           out << pad(p == 0 ? label : "", name_w, false) << pad(predictor_label(rep.predictors[p]), pred_w, false);
           const ErrorTable& t = a.errors[m][p];

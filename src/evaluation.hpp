@@ -153,7 +153,8 @@ Average average(const Report& report, const std::vector<std::string>& wanted);
 
 // Readable table (per action a row per predictor, then the averages); with more than 8
 // windows every cell shows mean +- the 95% half-width 1.96 sd / sqrt(N). With per_window,
-// each action's rows are followed by every window's own errors ("#i start S"), which is
+// each action's rows are followed by every window's own errors ("#i start S", or "#i sub K
+// start S" for H3.6M; i counts from 0), which is
 // where an 8-window mean that one hard window dominates shows itself.
 std::string format_table(const Report& report, bool per_window = false);
 // {"protocol", "model", "data", "windows", "frame_ms", "horizons_ms", "actions": {action:

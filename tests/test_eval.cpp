@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 
 #include "convmotion/convmotion.hpp"
 #include "evaluation.hpp"
@@ -271,13 +272,13 @@ void expect_same_evaluation(const json& got, const json& want, double tol) {
 }
 
 json run_eval_json(const std::string& model_path, const std::string& data, int windows,
-                   ev::Protocol protocol = ev::Protocol::kCmu) {
+                   ev::Protocol protocol = ev::Protocol::kCmu, bool per_window = false) {
   ev::Options o;
   o.protocol = protocol;
   o.data_dir = data;
   o.windows = windows;
   o.threads = 2;
-  return json::parse(ev::format_json(ev::evaluate(convmotion::Model::load(model_path), model_path, o)));
+  return json::parse(ev::format_json(ev::evaluate(convmotion::Model::load(model_path), model_path, o), per_window));
 }
 
 TEST(CmuEvaluation, SmallModelOnRealTestDataEqualsPythonReference) {
@@ -441,10 +442,40 @@ TEST(H36mEvaluation, PerWindowEntriesAreEachWindowsOwnErrors) {
   EXPECT_EQ(ev::format_table(rep).find("  #0 "), std::string::npos);
 }
 
-// The model rows recomputed window by window from the pieces, one forecast at a time.
+// A window label longer than the action column widens the column for every row, so the
+// predictor and the figures stay in line.
+TEST(H36mEvaluation, LongPerWindowLabelsKeepTheTableAligned) {
+  H36mFixture fx;
+  ev::Options o;
+  o.protocol = ev::Protocol::kH36m;
+  o.data_dir = fx.data();
+  o.threads = 2;
+  ev::Report rep = ev::evaluate(convmotion::Model::load(fx.model), fx.model, o);
+  for (ev::ActionResult& a : rep.actions)
+    for (int64_t& s : a.starts) s += 123456789;  // labels of 26 characters, past the usual 22
+  const std::string table = ev::format_table(rep, true);
+  EXPECT_NE(table.find("  #7 sub 2 start 123456814 "), std::string::npos) << table;
+  size_t model_col = std::string::npos, zero_col = std::string::npos;
+  int rows = 0;
+  std::istringstream lines(table);
+  for (std::string line; std::getline(lines, line);) {
+    for (auto [label, col] : {std::pair<const char*, size_t*>{" model ", &model_col}, {" zero-velocity ", &zero_col}}) {
+      const size_t at = line.find(label);
+      if (at == std::string::npos) continue;
+      if (*col == std::string::npos) *col = at;
+      EXPECT_EQ(at, *col) << line;
+      ++rows;
+    }
+  }
+  // per metric table: walking and eating (means, then 8 windows of 2 rows), then the average
+  EXPECT_EQ(rows, static_cast<int>(rep.metrics.size()) * (2 * (2 + 2 * 8) + 2));
+}
+
+// The model rows recomputed window by window from the pieces, one forecast at a time: each
+// window's own errors (--per-window) and their mean (the action's row).
 TEST(H36mEvaluation, ModelRowEqualsPerWindowRecomputation) {
   H36mFixture fx;
-  const json got = run_eval_json(fx.model, fx.data(), 8, ev::Protocol::kH36m);
+  const json got = run_eval_json(fx.model, fx.data(), 8, ev::Protocol::kH36m, /*per_window=*/true);
   const auto model = convmotion::Model::load(fx.model);
   convmotion::Forecaster forecaster(model, 1, 1);
   const std::vector<int64_t> starts = got["actions"]["eating"]["starts"];
@@ -469,6 +500,10 @@ TEST(H36mEvaluation, ModelRowEqualsPerWindowRecomputation) {
     }
     ev::frame_distances(ge.data() + 50 * 99, pe.data(), 25, 99, ev::varying_dims(ge.data(), 75, 99), err.data());
     for (int i = 0; i < 25; ++i) mean_err[static_cast<size_t>(i)] += err[static_cast<size_t>(i)] / 8.0;
+    for (int ms : ev::reported_ms())
+      EXPECT_NEAR(got["actions"]["eating"]["model_per_window"][w][std::to_string(ms)].get<double>(),
+                  err[static_cast<size_t>(ms / 40 - 1)], 1e-9)
+          << "window " << w << " at " << ms << " ms";
   }
   for (int ms : ev::reported_ms()) {
     const double v = got["actions"]["eating"]["model"][std::to_string(ms)];
@@ -588,7 +623,8 @@ TEST(EvalCli, PerWindowRowsAreTheWindowsBehindEachMean) {
   const t::CommandResult r = cli.eval(args + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json soccer = json::parse(r.out)["actions"]["soccer"];
-  for (const char* p : {"model", "zero_velocity"}) {
+  ASSERT_TRUE(soccer.contains("model_mpjpe_per_window"));
+  for (const char* p : {"model", "zero_velocity", "model_mpjpe", "zero_velocity_mpjpe"}) {
     const json& per = soccer[std::string(p) + "_per_window"];
     ASSERT_EQ(per.size(), 12u) << p;
     for (int ms : ev::reported_ms()) {

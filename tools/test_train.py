@@ -248,19 +248,20 @@ def _synthetic_cmu_root(root):
     return str(root)
 
 
-def _run_args(data, out, iters, *extra):
+def _run_args(data, out, iters, *extra, ema=True):
     return ["--data", data, "--out", str(out), "--iters", str(iters), "--batch", "2", "--val-every", "2",
             "--val-windows", "1", "--log-every", "1", "--threads", "1", "--seed", "3", "--device", "cpu",
-            "--adversarial", "--ema", "0.9", *extra]
+            "--adversarial", *(["--ema", "0.9"] if ema else []), *extra]
 
 
 def test_a_run_resumed_halfway_ends_with_the_weights_of_a_straight_run(tmp_path):
     """Model, discriminator, both optimizers, the EMA and every random stream survive a
-    checkpoint on the device the run trains on (here the CPU): 2 + 2 steps == 4 steps."""
+    checkpoint on the device the run trains on (here the CPU): 2 + 2 steps == 4 steps. The
+    resume leaves out --ema: the checkpoint's average goes on with its own decay."""
     data = _synthetic_cmu_root(tmp_path / "data")
     train.main(_run_args(data, tmp_path / "straight", 4))
     train.main(_run_args(data, tmp_path / "halves", 2))
-    train.main(_run_args(data, tmp_path / "halves", 4, "--resume"))
+    train.main(_run_args(data, tmp_path / "halves", 4, "--resume", ema=False))
     a = torch.load(tmp_path / "straight" / "latest.pt", map_location="cpu", weights_only=False)
     b = torch.load(tmp_path / "halves" / "latest.pt", map_location="cpu", weights_only=False)
     assert a["step"] == b["step"] == 4
@@ -269,6 +270,7 @@ def test_a_run_resumed_halfway_ends_with_the_weights_of_a_straight_run(tmp_path)
         for k in a[part]:
             assert torch.equal(a[part][k], b[part][k]), f"{part}.{k}"
     assert a["val_history"] == b["val_history"] and len(a["val_history"]) == 2
+    assert a["ema_history"] == b["ema_history"] and len(a["ema_history"]) == 2
     log = (tmp_path / "straight" / "train.log").read_text()
     assert "device: cpu (1 threads)" in log
 

@@ -249,8 +249,8 @@ def resolve_device(name: str) -> torch.device:
     if name == "auto":
         name = "cuda" if torch.cuda.is_available() else "cpu"
     if name == "cuda" and not torch.cuda.is_available():
-        raise SystemExit("train.py: --device cuda: PyTorch sees no CUDA GPU here "
-                         f"(torch {torch.__version__}, built for CUDA {torch.version.cuda})")
+        build = f"built for CUDA {torch.version.cuda}" if torch.version.cuda else "a CPU-only build"
+        raise SystemExit(f"train.py: --device cuda: PyTorch sees no CUDA GPU here (torch {torch.__version__}, {build})")
     return torch.device(name)
 
 
@@ -286,6 +286,11 @@ def main(argv=None):
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
                 setattr(args, k, saved[k])
+        # A run that keeps an EMA continues it with its own decay (resuming without --ema
+        # would otherwise drop the average's validation); one without may start one.
+        if saved.get("ema", 0.0) > 0 and args.ema != saved["ema"]:
+            log(f"note: --ema {args.ema} differs from the checkpoint's {saved['ema']}; using the checkpoint's value")
+            args.ema = saved["ema"]
 
     random.seed(args.seed)
     np.random.seed(args.seed)
