@@ -198,7 +198,9 @@ def parse(argv=None):
     ap.add_argument("--anneal", action="store_true", help="lr decays linearly to 0 at --iters")
     ap.add_argument("--ema", type=float, default=0.0,
                     help="also keep an exponential moving average of the weights with this decay "
-                         "(e.g. 0.999), validated beside the raw weights; best_ema.pt keeps its best")
+                         "(e.g. 0.999), validated beside the raw weights; best_ema.pt keeps its best. "
+                         "--resume keeps a checkpoint's average and its decay; a run without one may "
+                         "start one on resume")
     ap.add_argument("--init-from", default=None,
                     help="start from this checkpoint's model and optimizer (a fine-tune)")
     ap.add_argument("--init", choices=("pytorch", "xavier"), default="pytorch",
