@@ -271,14 +271,19 @@ void expect_same_evaluation(const json& got, const json& want, double tol) {
   std::printf("largest |C++ - Python| over all cells: %.3g\n", worst);
 }
 
-json run_eval_json(const std::string& model_path, const std::string& data, int windows,
-                   ev::Protocol protocol = ev::Protocol::kCmu, bool per_window = false) {
+ev::Report run_eval(const std::string& model_path, const std::string& data, int windows,
+                    ev::Protocol protocol = ev::Protocol::kCmu) {
   ev::Options o;
   o.protocol = protocol;
   o.data_dir = data;
   o.windows = windows;
   o.threads = 2;
-  return json::parse(ev::format_json(ev::evaluate(convmotion::Model::load(model_path), model_path, o), per_window));
+  return ev::evaluate(convmotion::Model::load(model_path), model_path, o);
+}
+
+json run_eval_json(const std::string& model_path, const std::string& data, int windows,
+                   ev::Protocol protocol = ev::Protocol::kCmu, bool per_window = false) {
+  return json::parse(ev::format_json(run_eval(model_path, data, windows, protocol), per_window));
 }
 
 TEST(CmuEvaluation, SmallModelOnRealTestDataEqualsPythonReference) {
@@ -417,11 +422,7 @@ TEST(H36mEvaluation, SyntheticDatasetGivesTheExpectedWindowsAndZeroVelocityError
 // and the table names each window's sub-action and start.
 TEST(H36mEvaluation, PerWindowEntriesAreEachWindowsOwnErrors) {
   H36mFixture fx;
-  ev::Options o;
-  o.protocol = ev::Protocol::kH36m;
-  o.data_dir = fx.data();
-  o.threads = 2;
-  const ev::Report rep = ev::evaluate(convmotion::Model::load(fx.model), fx.model, o);
+  const ev::Report rep = run_eval(fx.model, fx.data(), 8, ev::Protocol::kH36m);
   const json got = json::parse(ev::format_json(rep, true));
   const json& w = got["actions"]["walking"];
   const std::vector<int64_t> starts = w["starts"];
@@ -446,11 +447,7 @@ TEST(H36mEvaluation, PerWindowEntriesAreEachWindowsOwnErrors) {
 // predictor and the figures stay in line.
 TEST(H36mEvaluation, LongPerWindowLabelsKeepTheTableAligned) {
   H36mFixture fx;
-  ev::Options o;
-  o.protocol = ev::Protocol::kH36m;
-  o.data_dir = fx.data();
-  o.threads = 2;
-  ev::Report rep = ev::evaluate(convmotion::Model::load(fx.model), fx.model, o);
+  ev::Report rep = run_eval(fx.model, fx.data(), 8, ev::Protocol::kH36m);
   for (ev::ActionResult& a : rep.actions)
     for (int64_t& s : a.starts) s += 123456789;  // labels of 26 characters, past the usual 22
   const std::string table = ev::format_table(rep, true);
