@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
+#include <utility>
 
 #include "csv.hpp"
 #include "joint_error.hpp"
@@ -489,6 +491,14 @@ std::string window_label(const ActionResult& a, int w) {
   return label + " start " + std::to_string(a.starts[static_cast<size_t>(w)]);
 }
 
+// Short test files make the draws repeat (CMU running: 82 frames, randint(0, 7)); the
+// protocol counts every draw, so the mean weights a repeated window more.
+int distinct_windows(const ActionResult& a) {
+  std::set<std::pair<int, int64_t>> seen;
+  for (size_t w = 0; w < a.starts.size(); ++w) seen.insert({a.subactions.empty() ? 0 : a.subactions[w], a.starts[w]});
+  return static_cast<int>(seen.size());
+}
+
 std::string join(const std::vector<std::string>& v, const char* sep) {
   std::string out;
   for (size_t i = 0; i < v.size(); ++i) out += (i ? sep : "") + v[i];
@@ -557,6 +567,11 @@ std::string format_table(const Report& rep, bool per_window) {
     if (rep.windows <= 8)
       out << "note: " << rep.windows
           << " windows per action make the per-action figures noisy; --windows 64 shows the spread\n";
+    for (const ActionResult& a : rep.actions)
+      if (a.present && distinct_windows(a) < rep.windows)
+        out << "note: " << a.action << "'s " << rep.windows << " windows have " << distinct_windows(a)
+            << (distinct_windows(a) == 1 ? " distinct start" : " distinct starts")
+            << " (a short test file: the draws repeat, and each draw counts in the mean, as in the protocol)\n";
     if (m + 1 < rep.metrics.size()) out << "\n";
   }
   return out.str();
@@ -606,6 +621,7 @@ std::string format_json(const Report& rep, bool per_window) {
         ja[key(m, p) + "_per_window"] = windows;
       }
     ja["starts"] = a.starts;
+    ja["distinct_windows"] = distinct_windows(a);
     if (!a.subactions.empty()) ja["subactions"] = a.subactions;
     actions[a.action] = ja;
   }

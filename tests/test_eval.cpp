@@ -570,6 +570,9 @@ TEST(EvalCli, TablePrintsEveryActionWithAbsentOnesNamed) {
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("directing_traffic     absent"), std::string::npos);
+  // running's 82 frames leave randint(0, 7): starts 2 6 4 3 1 3 1 4, of which 5 differ
+  EXPECT_NE(r.out.find("note: running's 8 windows have 5 distinct starts"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("note: basketball's"), std::string::npos) << r.out;
   // the Python reference's walking model cell at 80 ms, to the table's 3 decimals
   const json want = json::parse(t::read_text(kFixtures + "/eval/cmu_small.eval.json"));
   char cell[16];
@@ -589,6 +592,7 @@ TEST(EvalCli, JsonWithOnlySomeActionsMarksTheRestAbsentAndAverage5Null) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["actions"]["walking"]["starts"], (json{0, 0, 0, 0, 0, 0, 0, 0}));  // randint(0, 1)
+  EXPECT_EQ(j["actions"]["walking"]["distinct_windows"], 1);
   EXPECT_EQ(j["actions"]["running"], "absent");
   EXPECT_EQ(j["average"]["actions"], (json{"walking"}));
   EXPECT_TRUE(j["average_5"].is_null());
