@@ -1,0 +1,47 @@
+import os
+
+import numpy as np
+import pytest
+
+import cleanroom_eval as C
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+MOTIONPRED = os.path.join(ROOT, "build", "motionpred")
+DATA = os.path.join(ROOT, "..", "shared", "data", "cmu_mocap")
+SMALL = os.path.join(ROOT, "tests", "fixtures", "eval", "cmu_small.safetensors")
+needs_cli = pytest.mark.skipif(not (os.path.exists(MOTIONPRED) and os.path.isdir(DATA)),
+                               reason="needs build/motionpred and the CMU data")
+
+
+def test_window_draws_are_the_specs_numbers_for_range_214():
+    assert C.window_starts(289, 8) == [130, 102, 47, 140, 51, 33, 171, 105]
+
+
+def test_euler_of_a_rotation_about_one_axis_is_that_angle():
+    # about x by 0.3: R = [[1,0,0],[0,c,-s],[0,s,c]], E1 = atan2(R12, R22) = -0.3
+    e = C.expmap_to_euler(np.array([[0.3, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    np.testing.assert_allclose(e, [[-0.3, 0.0, 0.0], [0.0, 0.0, 0.0]], atol=1e-12)
+
+
+def test_frame_errors_count_only_dims_that_move_in_the_truth():
+    window = np.zeros((75, 12))
+    window[:, 6] = np.linspace(0.0, 0.5, 75)  # joint 2 turns about x; joint 3 stays still
+    still_joint_off = window[50:].copy()
+    still_joint_off[:, 9] = 0.2  # joint 3's Euler dims do not move in the truth: not counted
+    np.testing.assert_allclose(C.frame_errors(still_joint_off, window), 0.0, atol=1e-12)
+    moving_joint_off = window[50:].copy()
+    moving_joint_off[:, 6] += 0.1  # joint 2's first Euler angle is off by 0.1
+    np.testing.assert_allclose(C.frame_errors(moving_joint_off, window), 0.1, atol=1e-9)
+
+
+@needs_cli
+def test_motionpred_eval_agrees_with_the_cleanroom_protocol(capsys):
+    assert C.main(["--model", SMALL, "--data", DATA, "--motionpred", MOTIONPRED]) == 0
+    assert "largest |motionpred - clean-room|" in capsys.readouterr().out
+
+
+@needs_cli
+def test_a_different_window_draw_is_reported(monkeypatch, capsys):
+    monkeypatch.setattr(C, "window_starts", lambda n, count: [1] * count)
+    assert C.main(["--model", SMALL, "--data", DATA, "--motionpred", MOTIONPRED]) == 1
+    assert "DIFFERS: basketball: starts" in capsys.readouterr().out
