@@ -179,6 +179,8 @@ def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
                     for m, f in zip(ms, E.REPORT_FRAMES)}
         return avg
 
+    if not per:  # as motionpred eval: a folder without any test file is an error, not a table of NaN
+        raise SystemExit(f"eval_fixture.py: {data_root}: no test/<action>/<action>_1.txt for any CMU action")
     out["average"] = average([a for a in D.ACTIONS if a in per])
     out["average_5"] = average(list(D.FIVE)) if all(a in per for a in D.FIVE) else None
     return out

@@ -157,3 +157,12 @@ if __name__ == "__main__":
         if k.startswith("test_") and callable(f):
             f()
             print("ok", k)
+
+
+def test_eval_fixture_refuses_a_data_folder_without_any_test_file(tmp_path):
+    import pytest
+    import eval_fixture
+    small = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                         "tests", "fixtures", "eval", "cmu_small.safetensors")
+    with pytest.raises(SystemExit, match="no test/<action>/<action>_1.txt for any CMU action"):
+        eval_fixture.evaluate(small, str(tmp_path), 8)
