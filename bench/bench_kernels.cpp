@@ -59,8 +59,8 @@ nlohmann::json cmu_config() {
   c["channels"] = {64, 128, 128};
   c["hidden"] = 512;
   c["decoder_hidden"] = 512;
-  c["classes"] = {"basketball", "basketball_signal", "directing_traffic", "jumping",
-                  "running",    "soccer",            "walking",           "washwindow"};
+  c["classes"] = {"basketball", "basketball_signal", "directing_traffic", "jumping", "running",
+                  "soccer",     "walking",           "washwindow"};
   c["dataset"] = "cmu";
   return c;
 }
@@ -378,10 +378,9 @@ void register_all(const std::shared_ptr<const cm::Model>& model) {
       for (int b : batches)
         for (int t : thread_counts) {
           const int rows_m = b * (row ? l.shape.out_w : l.shape.positions());
-          const std::string name = "gemm/" + l.name + (row ? "/row" : "/full") + "/b" + std::to_string(b) + "/t" +
-                                   std::to_string(t);
-          benchmark::RegisterBenchmark(name.c_str(), bm_gemm, rows_m, l.shape.out_c, l.shape.patch(), t)
-              ->UseRealTime();
+          const std::string name =
+              "gemm/" + l.name + (row ? "/row" : "/full") + "/b" + std::to_string(b) + "/t" + std::to_string(t);
+          benchmark::RegisterBenchmark(name.c_str(), bm_gemm, rows_m, l.shape.out_c, l.shape.patch(), t)->UseRealTime();
           const cm::ConvEncoder& enc = l.name[0] == 'l' ? m.long_encoder : m.short_encoder;
           const cm::kernels::PackedMatrix* w = &enc.conv_weight[l.name.back() - '1'];
           benchmark::RegisterBenchmark(("engine_" + name).c_str(), bm_engine_conv, l.shape, w, row, b, t)

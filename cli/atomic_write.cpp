@@ -87,8 +87,6 @@ void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& 
   }
 }
 
-void write_file_atomic(const std::string& path, const std::string& content) {
-  write_files_atomic({{path, content}});
-}
+void write_file_atomic(const std::string& path, const std::string& content) { write_files_atomic({{path, content}}); }
 
 }  // namespace motionpred

@@ -176,9 +176,9 @@ void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ord
             << "GFLOP/s          " << fmt(gflops_naive, 2)
             << " naive-equivalent (SPEC section 1 count, every window from scratch)\n";
   if (executed_flops_per_call >= 0)
-    std::cout << "GFLOP/s          " << fmt(gflops_executed, 2) << " executed (" << fmt(executed_flops_per_call / 1e6, 1)
-              << " MFLOP a call, " << fmt(100.0 * executed_flops_per_call / naive_flops, 1)
-              << "% of the naive count)\n";
+    std::cout << "GFLOP/s          " << fmt(gflops_executed, 2) << " executed ("
+              << fmt(executed_flops_per_call / 1e6, 1) << " MFLOP a call, "
+              << fmt(100.0 * executed_flops_per_call / naive_flops, 1) << "% of the naive count)\n";
 }
 
 void run_forecast_bench(const BenchOptions& o) {
@@ -274,18 +274,24 @@ Run add_bench(CLI::App& app) {
   auto o = std::make_shared<BenchOptions>();
   CLI::App* sub = app.add_subcommand("bench", "time forecasts: median and p99 latency per call, ms per sequence");
   sub->add_option("-m,--model", o->model, "format-v1 weights file")->required();
-  sub->add_option("-b,--batch", o->batch, "sequences per forecast call")->check(CLI::Range(1, 1 << 16))->capture_default_str();
+  sub->add_option("-b,--batch", o->batch, "sequences per forecast call")
+      ->check(CLI::Range(1, 1 << 16))
+      ->capture_default_str();
   CLI::Option* threads = sub->add_option("-t,--threads", o->threads, "worker threads (0: one per hardware thread)")
                              ->check(CLI::Range(0, 1024))
                              ->capture_default_str();
-  sub->add_option("-H,--horizon", o->horizon, "frames per forecast")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  sub->add_option("-H,--horizon", o->horizon, "frames per forecast")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
   sub->add_option("-n,--iterations", o->iterations, "timed calls (0: as many as fill --min-time)")
       ->check(CLI::Range(0, 1 << 24))
       ->capture_default_str();
   sub->add_option("--min-time", o->min_time, "seconds of timed calls when --iterations is 0")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
-  sub->add_option("-w,--warmup", o->warmup, "untimed calls first")->check(CLI::Range(0, 1 << 20))->capture_default_str();
+  sub->add_option("-w,--warmup", o->warmup, "untimed calls first")
+      ->check(CLI::Range(0, 1 << 20))
+      ->capture_default_str();
   sub->add_option("-i,--input", o->input,
                   "pose CSV to take seeds (or the stream) from, rows as they are; default: synthetic motion");
   CLI::Option* streaming =

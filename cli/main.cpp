@@ -10,9 +10,9 @@ int main(int argc, char** argv) {
   CLI::App app{"motionpred: forecast human motion with a ConvSeq2Seq model (format-v1 weights)"};
   app.require_subcommand(1);
   // The GEMM body is named because figures (and bug reports) differ between CPUs.
-  app.set_version_flag("--version", std::string("motionpred ") + CONVMOTION_VERSION + " (GEMM: " +
-                                        convmotion::kernels::gemm_kernel_name(convmotion::kernels::active_gemm_kernel()) +
-                                        ")");
+  app.set_version_flag("--version",
+                       std::string("motionpred ") + CONVMOTION_VERSION + " (GEMM: " +
+                           convmotion::kernels::gemm_kernel_name(convmotion::kernels::active_gemm_kernel()) + ")");
   std::vector<std::pair<CLI::App*, motionpred::Run>> commands;
   auto add = [&](motionpred::Run (*adder)(CLI::App&)) {
     const size_t before = app.get_subcommands({}).size();

@@ -161,15 +161,16 @@ void run_predict(const PredictOptions& o) {
     const float* f = future.data() + b * per_seq;
     for (size_t i = 0; i < per_seq; ++i)
       if (!std::isfinite(f[i]))
-        throw convmotion::Error(o.inputs[b] + ": the forecast diverged: frame " +
-                                std::to_string(i / cfg.raw_dim + 1) + ", value " +
-                                std::to_string(i % cfg.raw_dim + 1) + " is not finite; nothing was written");
+        throw convmotion::Error(o.inputs[b] + ": the forecast diverged: frame " + std::to_string(i / cfg.raw_dim + 1) +
+                                ", value " + std::to_string(i % cfg.raw_dim + 1) +
+                                " is not finite; nothing was written");
     files.emplace_back(outputs[b], convmotion::format_pose_csv(f, o.horizon, cfg.raw_dim));
   }
 
   if (!o.quiet)
     for (int b = 0; b < batch; ++b)
-      if (!sequences[b].truth.empty()) report_error(o.inputs[b], cfg, sequences[b], future.data() + b * per_seq, o.horizon);
+      if (!sequences[b].truth.empty())
+        report_error(o.inputs[b], cfg, sequences[b], future.data() + b * per_seq, o.horizon);
   if (!cfg.classes.empty() && !o.quiet) {
     std::vector<float> p(static_cast<size_t>(batch) * cfg.classes.size());
     forecaster.classify(seeds.data(), batch, p.data());
@@ -190,13 +191,14 @@ Run add_predict(CLI::App& app) {
   auto o = std::make_shared<PredictOptions>();
   CLI::App* sub = app.add_subcommand("predict", "forecast the frames that follow each seed file");
   sub->add_option("-m,--model", o->model, "format-v1 weights file")->required();
-  sub->add_option("-i,--input", o->inputs,
-                  "seed CSV: raw pose vectors, one frame a line; several run as one batch")
+  sub->add_option("-i,--input", o->inputs, "seed CSV: raw pose vectors, one frame a line; several run as one batch")
       ->required();
   sub->add_option("-o,--output", o->output,
                   "forecast CSV (- for stdout); with several inputs a directory receiving <input stem>.forecast.csv")
       ->required();
-  sub->add_option("-H,--horizon", o->horizon, "frames to forecast")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  sub->add_option("-H,--horizon", o->horizon, "frames to forecast")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
   sub->add_option("--every", o->every, "take every N-th input row (the dataset files want 2)")
       ->check(CLI::Range(1, 1 << 20))
       ->capture_default_str();
@@ -204,8 +206,9 @@ Run add_predict(CLI::App& app) {
       ->check(CLI::Range(0, 1 << 30));
   sub->add_flag("--continuation", o->continuation,
                 "the input's frames after the seed are the truth: report the forecast's error on stderr");
-  sub->add_option("--truth", o->truth, "CSV of the frames that really followed the seed (taken --every N too): "
-                                       "report the forecast's error on stderr");
+  sub->add_option("--truth", o->truth,
+                  "CSV of the frames that really followed the seed (taken --every N too): "
+                  "report the forecast's error on stderr");
   sub->add_flag("-q,--quiet", o->quiet, "do not report the recognized action or errors on stderr");
   return [o] { run_predict(*o); };
 }

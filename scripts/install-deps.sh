@@ -12,6 +12,7 @@ packages=(
   libbenchmark-dev                       # bench/ (compiled in CI, not timed)
   time                                   # /usr/bin/time -v: peak RSS in tools/compare.py
   clang libclang-rt-dev                  # fuzzers and sanitizers
+  clang-format git                       # scripts/check-format.sh
 )
 
 missing=()

@@ -1,8 +1,6 @@
 // The C API (include/convmotion/convmotion.h): a thin layer over the C++ API that checks
 // every pointer and buffer length, turns exceptions into status codes and keeps the message
 // in a thread-local string.
-#include "convmotion/convmotion.h"
-
 #include <cstdio>
 #include <exception>
 #include <memory>
@@ -10,6 +8,7 @@
 #include <string>
 #include <utility>
 
+#include "convmotion/convmotion.h"
 #include "convmotion/convmotion.hpp"
 
 struct convmotion_model {
@@ -173,9 +172,9 @@ const char* convmotion_model_class_name(const convmotion_model* model, int index
   const int n = static_cast<int>(c->classes.size());
   if (index < 0 || index >= n) {
     guarded(fn, [&] {
-      return fail(CONVMOTION_ERROR_ARGUMENT, fn,
-                  "index " + std::to_string(index) + " is out of range, the model has " + std::to_string(n) +
-                      " classes");
+      return fail(
+          CONVMOTION_ERROR_ARGUMENT, fn,
+          "index " + std::to_string(index) + " is out of range, the model has " + std::to_string(n) + " classes");
     });
     return nullptr;
   }
@@ -206,8 +205,8 @@ int convmotion_forecaster_create(const convmotion_model* model, int max_batch, i
 
 void convmotion_forecaster_free(convmotion_forecaster* forecaster) { delete forecaster; }
 
-int convmotion_forecaster_forecast(convmotion_forecaster* forecaster, const float* seeds, size_t seeds_len,
-                                   int batch, int horizon, float* out, size_t out_len) {
+int convmotion_forecaster_forecast(convmotion_forecaster* forecaster, const float* seeds, size_t seeds_len, int batch,
+                                   int horizon, float* out, size_t out_len) {
   constexpr const char* fn = "convmotion_forecaster_forecast";
   if (forecaster == nullptr) return null_argument(fn, "forecaster");
   return guarded(fn, [&] {
@@ -217,14 +216,15 @@ int convmotion_forecaster_forecast(convmotion_forecaster* forecaster, const floa
     if (out == nullptr) return null_argument(fn, "out");
     const size_t expected = static_cast<size_t>(batch) * horizon * c.raw_dim;
     if (out_len != expected)
-      return wrong_length(fn, "out", out_len, expected, shape("batch", batch, "horizon", horizon, "raw_dim", c.raw_dim));
+      return wrong_length(fn, "out", out_len, expected,
+                          shape("batch", batch, "horizon", horizon, "raw_dim", c.raw_dim));
     forecaster->forecaster.forecast(seeds, batch, horizon, out);
     return CONVMOTION_OK;
   });
 }
 
-int convmotion_forecaster_classify(convmotion_forecaster* forecaster, const float* seeds, size_t seeds_len,
-                                   int batch, float* probabilities, size_t probabilities_len) {
+int convmotion_forecaster_classify(convmotion_forecaster* forecaster, const float* seeds, size_t seeds_len, int batch,
+                                   float* probabilities, size_t probabilities_len) {
   constexpr const char* fn = "convmotion_forecaster_classify";
   if (forecaster == nullptr) return null_argument(fn, "forecaster");
   return guarded(fn, [&] {

@@ -1,15 +1,16 @@
 #include "csv.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <sys/stat.h>
 
 #include "convmotion/convmotion.hpp"
 
@@ -101,8 +102,7 @@ void split_fields(std::string_view line, std::vector<Field>* out) {
 
 }  // namespace
 
-PoseTable parse_pose_csv(std::string_view text, const std::string& source, int expected_cols,
-                         const CsvLimits& limits) {
+PoseTable parse_pose_csv(std::string_view text, const std::string& source, int expected_cols, const CsvLimits& limits) {
   if (text.size() > limits.max_file_bytes)
     throw Error(source + ": file is " + std::to_string(text.size()) + " bytes, over the limit of " +
                 std::to_string(limits.max_file_bytes));
@@ -160,8 +160,9 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
         fail_at(source, line_no, fields[first_name].column,
                 "field " + std::to_string(first_name + 1) + ": " + first_name_why);
       if (expected_cols >= 0 && fields.size() != static_cast<size_t>(expected_cols))
-        fail_at(source, line_no, 1,
-                "header row has " + std::to_string(fields.size()) + " names, expected " + std::to_string(expected_cols));
+        fail_at(
+            source, line_no, 1,
+            "header row has " + std::to_string(fields.size()) + " names, expected " + std::to_string(expected_cols));
       if (table.cols < 0) table.cols = static_cast<int>(fields.size());
       header = true;
       continue;
@@ -172,8 +173,9 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
       const size_t col = got > static_cast<size_t>(table.cols) ? fields[table.cols].column : l.size() + 1;
       fail_at(source, line_no, col,
               "line has " + std::to_string(got) + " numbers, expected " + std::to_string(table.cols) +
-                  (expected_cols >= 0 ? " (the model's raw_dim)" : header ? " (as in the header row)"
-                                                                          : " (as on the first line)"));
+                  (expected_cols >= 0 ? " (the model's raw_dim)"
+                   : header           ? " (as in the header row)"
+                                      : " (as on the first line)"));
     }
     if (table.rows == std::numeric_limits<int>::max()) fail_at(source, line_no, 1, "too many frames");
     table.line.push_back(static_cast<int>(line_no));
@@ -189,8 +191,7 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
 PoseTable read_pose_csv(const std::string& path, int expected_cols, const CsvLimits& limits) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw Error(path + ": cannot open: " + std::strerror(errno));
-  if (!S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode) && !S_ISCHR(st.st_mode))
-    throw Error(path + ": not a regular file");
+  if (!S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode) && !S_ISCHR(st.st_mode)) throw Error(path + ": not a regular file");
   if (S_ISREG(st.st_mode) && static_cast<uint64_t>(st.st_size) > limits.max_file_bytes)
     throw Error(path + ": file is " + std::to_string(st.st_size) + " bytes, over the limit of " +
                 std::to_string(limits.max_file_bytes));

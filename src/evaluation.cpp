@@ -117,8 +117,7 @@ std::vector<int> varying_dims(const double* values, int frames, int dim, double 
   return out;
 }
 
-void frame_distances(const double* a, const double* b, int frames, int dim, const std::vector<int>& keep,
-                     double* out) {
+void frame_distances(const double* a, const double* b, int frames, int dim, const std::vector<int>& keep, double* out) {
   for (int f = 0; f < frames; ++f) {
     const double* x = a + static_cast<size_t>(f) * dim;
     const double* y = b + static_cast<size_t>(f) * dim;
@@ -158,11 +157,11 @@ const char* protocol_name(Protocol p) { return p == Protocol::kCmu ? "cmu" : "h3
 int protocol_raw_dim(Protocol p) { return p == Protocol::kCmu ? 117 : 99; }
 
 const std::vector<std::string>& protocol_actions(Protocol p) {
-  static const std::vector<std::string> cmu = {"basketball", "basketball_signal", "directing_traffic", "jumping",
-                                               "running",    "soccer",            "walking",           "washwindow"};
+  static const std::vector<std::string> cmu = {
+      "basketball", "basketball_signal", "directing_traffic", "jumping", "running", "soccer", "walking", "washwindow"};
   static const std::vector<std::string> h36m = {
-      "walking", "eating",  "smoking",   "discussion", "directions",  "greeting",   "phoning",        "posing",
-      "purchases", "sitting", "sittingdown", "takingphoto", "waiting", "walkingdog", "walkingtogether"};
+      "walking",   "eating",  "smoking",     "discussion",  "directions", "greeting",   "phoning",        "posing",
+      "purchases", "sitting", "sittingdown", "takingphoto", "waiting",    "walkingdog", "walkingtogether"};
   return p == Protocol::kCmu ? cmu : h36m;
 }
 
@@ -581,9 +580,7 @@ std::string format_json(const Report& rep, bool per_window) {
   // Keys in the order written (protocol first, horizons 80 .. 1000), for people reading it.
   using json = nlohmann::ordered_json;
   const bool with_ci = rep.windows > 8;
-  auto key = [&](size_t m, size_t p) {
-    return m == 0 ? rep.predictors[p] : rep.predictors[p] + "_" + rep.metrics[m];
-  };
+  auto key = [&](size_t m, size_t p) { return m == 0 ? rep.predictors[p] : rep.predictors[p] + "_" + rep.metrics[m]; };
   json j;
   j["protocol"] = protocol_name(rep.protocol);
   j["model"] = rep.model_path;

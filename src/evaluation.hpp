@@ -45,8 +45,7 @@ void expmap_frame_to_euler(const double* raw, int raw_dim, double* euler);
 // ddof = 0) over `frames` rows of `values` (frames x dim, row-major) exceeds `threshold`.
 std::vector<int> varying_dims(const double* values, int frames, int dim, double threshold = 1e-4);
 // Per-frame Euclidean distance over `keep` between two frames x dim arrays.
-void frame_distances(const double* a, const double* b, int frames, int dim, const std::vector<int>& keep,
-                     double* out);
+void frame_distances(const double* a, const double* b, int frames, int dim, const std::vector<int>& keep, double* out);
 
 // CMU window starts: `windows` draws randint(0, n - window_len) from one fresh
 // RandomState(1234567890) (n = frames after taking every second row).
@@ -119,8 +118,8 @@ struct ActionResult {
   bool present = false;
   std::string missing;  // the file that was not found, when absent
   std::vector<std::string> files;
-  std::vector<int64_t> starts;     // first frame of each window (after every second row)
-  std::vector<int> subactions;     // H3.6M: sub-action of each window; empty for CMU
+  std::vector<int64_t> starts;  // first frame of each window (after every second row)
+  std::vector<int> subactions;  // H3.6M: sub-action of each window; empty for CMU
   // errors[metric][predictor]
   std::vector<std::vector<ErrorTable>> errors;
 };
@@ -129,11 +128,11 @@ struct Report {
   Protocol protocol = Protocol::kCmu;
   std::string model_path, data_dir;
   int windows = 0, horizon = 0, frame_ms = 0;
-  std::vector<int> report_frames;           // 0-based indices into the horizon
-  std::vector<std::string> metrics;         // names, in Metric order
+  std::vector<int> report_frames;    // 0-based indices into the horizon
+  std::vector<std::string> metrics;  // names, in Metric order
   std::vector<std::string> metric_descriptions;
-  std::vector<std::string> predictors;      // "model", "zero_velocity"
-  std::vector<ActionResult> actions;        // in protocol order, absent ones included
+  std::vector<std::string> predictors;  // "model", "zero_velocity"
+  std::vector<ActionResult> actions;    // in protocol order, absent ones included
 };
 
 // Runs the protocol. Throws Error (one line, naming the file or setting) for a missing data

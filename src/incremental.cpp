@@ -114,7 +114,12 @@ const float* FrameStore::frame(int64_t abs, int b) const {
 // ---------------------------------------------------------------------------------------
 
 EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team)
-    : enc_(enc), team_(team), plan_(make_encoder_plan(enc)), slope_(slope), max_batch_(max_batch), max_windows_(max_windows) {
+    : enc_(enc),
+      team_(team),
+      plan_(make_encoder_plan(enc)),
+      slope_(slope),
+      max_batch_(max_batch),
+      max_windows_(max_windows) {
   size_t work = 0, zeros = 0;
   int kernel_t = 1, widest = 1;
   for (int l = 0; l < 3; ++l) {

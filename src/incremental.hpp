@@ -26,11 +26,11 @@
 namespace convmotion {
 
 struct RowPlan {
-  bool needed = false;    // contributes to the encoder output
-  bool interior = false;  // touches no padding at any depth
-  int offset = 0;         // first frame of the receptive field, relative to the window start
-  int rf_end = 0;         // last frame of the receptive field, relative to the window start
-  int edge_index = -1;    // slot among this layer's edge rows, -1 for interior rows
+  bool needed = false;      // contributes to the encoder output
+  bool interior = false;    // touches no padding at any depth
+  int offset = 0;           // first frame of the receptive field, relative to the window start
+  int rf_end = 0;           // last frame of the receptive field, relative to the window start
+  int edge_index = -1;      // slot among this layer's edge rows, -1 for interior rows
   std::vector<int> inputs;  // kernel_t input rows of the layer below, -1 for padding
 };
 
@@ -84,7 +84,7 @@ class EncoderCache {
  public:
   // `team`, when given, splits each GEMM's output columns over its threads (batch 1).
   EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team = nullptr);
-  void forget_all();         // new, unrelated frames (a new seed)
+  void forget_all();          // new, unrelated frames (a new seed)
   void forget_predictions();  // a new forecast over the same observed frames
   // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
   // out[(i * batch + b) * fc.out ...].
@@ -101,8 +101,8 @@ class EncoderCache {
  private:
   struct Ring {
     int capacity = 0;
-    AlignedFloats data;          // capacity x max_batch x row_floats
-    std::vector<int64_t> key;    // -1: empty
+    AlignedFloats data;        // capacity x max_batch x row_floats
+    std::vector<int64_t> key;  // -1: empty
   };
   struct Work {
     int window, row;

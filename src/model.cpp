@@ -15,11 +15,11 @@ using nlohmann::json;
 
 // Upper bounds on config values: far above any real model, low enough that every size
 // product below fits comfortably in 64 bits.
-constexpr int kMaxDim = 1 << 16;          // raw_dim, input_dim, channels, hidden sizes
-constexpr int kMaxFrames = 1 << 16;       // seed_length, window, long_frames
-constexpr int kMaxKernel = 64;            // kernel and stride extents
-constexpr int kMaxClasses = 1024;         // entries of config.classes
-constexpr size_t kMaxClassName = 256;     // bytes of one class name
+constexpr int kMaxDim = 1 << 16;                // raw_dim, input_dim, channels, hidden sizes
+constexpr int kMaxFrames = 1 << 16;             // seed_length, window, long_frames
+constexpr int kMaxKernel = 64;                  // kernel and stride extents
+constexpr int kMaxClasses = 1024;               // entries of config.classes
+constexpr size_t kMaxClassName = 256;           // bytes of one class name
 constexpr size_t kMaxConfigBytes = 256u << 10;  // the config JSON text (a real one is < 1 KiB)
 // Forecast scratch memory of one sequence (activations, im2col patches, windows), counted
 // from the config at load time. The CMU model counts 0.96 MiB (the engine's caches hold a few
@@ -89,8 +89,7 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
   const JsonShapeLimits limits{8, 256, 4096};
   const json j = parse_checked_json(text->second.data(), text->second.data() + text->second.size(), limits,
                                     path + ": __metadata__.config");
-  if (!j.is_object())
-    fail(path, "__metadata__.config must be a JSON object, got " + std::string(j.type_name()));
+  if (!j.is_object()) fail(path, "__metadata__.config must be a JSON object, got " + std::string(j.type_name()));
 
   Config c;
   c.raw_dim = require_int(path, j, "raw_dim", 1, kMaxDim);
@@ -129,9 +128,8 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
     if (!name.is_string()) fail(path, "config.classes must hold strings, got " + printable(name.dump()));
     const std::string& n = name.get_ref<const std::string&>();
     // Class names end up on the CLI's one-line messages.
-    if (n.size() > kMaxClassName || std::any_of(n.begin(), n.end(), [](char ch) {
-          return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f;
-        }))
+    if (n.size() > kMaxClassName ||
+        std::any_of(n.begin(), n.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; }))
       fail(path, "config.classes entry \"" + printable(n) + "\" must be at most " + std::to_string(kMaxClassName) +
                      " bytes without control characters");
     c.classes.push_back(n);
@@ -140,14 +138,14 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
   c.dataset = require_string(path, j, "dataset");
 
   if (c.input_dim > c.raw_dim)
-    fail(path, "config.input_dim = " + std::to_string(c.input_dim) + " exceeds config.raw_dim = " +
-                   std::to_string(c.raw_dim));
+    fail(path, "config.input_dim = " + std::to_string(c.input_dim) +
+                   " exceeds config.raw_dim = " + std::to_string(c.raw_dim));
   if (c.window > c.seed_length)
-    fail(path, "config.window = " + std::to_string(c.window) + " exceeds config.seed_length = " +
-                   std::to_string(c.seed_length));
+    fail(path, "config.window = " + std::to_string(c.window) +
+                   " exceeds config.seed_length = " + std::to_string(c.seed_length));
   if (c.long_frames > c.seed_length)
-    fail(path, "config.long_frames = " + std::to_string(c.long_frames) + " exceeds config.seed_length = " +
-                   std::to_string(c.seed_length));
+    fail(path, "config.long_frames = " + std::to_string(c.long_frames) +
+                   " exceeds config.seed_length = " + std::to_string(c.seed_length));
   return c;
 }
 
@@ -170,8 +168,8 @@ std::vector<float> finite_f32(const SafetensorsFile& f, const std::string& name)
   std::vector<float> v = f.f32(name);
   for (size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i]))
-      fail(f.path(), "tensor '" + name + "': element " + std::to_string(i) + " is not finite (" + float_text(v[i]) +
-                         ")");
+      fail(f.path(),
+           "tensor '" + name + "': element " + std::to_string(i) + " is not finite (" + float_text(v[i]) + ")");
   return v;
 }
 
@@ -209,16 +207,15 @@ void check_scratch(const std::string& path, const Config& cfg, const ConvEncoder
     for (int l = 0; l < 3; ++l) {
       const kernels::ConvShape& sh = enc->conv[l];
       const std::string layer = std::string(enc == &long_enc ? "long" : "short") + "-term conv" + std::to_string(l + 1);
-      col = std::max(col, size("im2col patches of the " + layer,
-                               {sh.out_t, sh.out_w, sh.kernel_t, sh.kernel_w, sh.in_c}));
+      col = std::max(col,
+                     size("im2col patches of the " + layer, {sh.out_t, sh.out_w, sh.kernel_t, sh.kernel_w, sh.in_c}));
       act = std::max(act, size("activations of the " + layer, {sh.out_t, sh.out_w, sh.out_c}));
     }
-  const int64_t total = size("normalized seed", {cfg.seed_length, cfg.input_dim}) +
-                        size("raw seed", {cfg.seed_length, cfg.raw_dim}) +
-                        size("short-term window", {cfg.window, cfg.input_dim}) + col + 2 * act +
-                        size("encoder outputs", {2 * static_cast<int64_t>(cfg.hidden) +
-                                                 static_cast<int64_t>(cfg.classes.size())}) +
-                        size("decoder activations", {2, cfg.decoder_hidden}) + cfg.input_dim;
+  const int64_t total =
+      size("normalized seed", {cfg.seed_length, cfg.input_dim}) + size("raw seed", {cfg.seed_length, cfg.raw_dim}) +
+      size("short-term window", {cfg.window, cfg.input_dim}) + col + 2 * act +
+      size("encoder outputs", {2 * static_cast<int64_t>(cfg.hidden) + static_cast<int64_t>(cfg.classes.size())}) +
+      size("decoder activations", {2, cfg.decoder_hidden}) + cfg.input_dim;
   if (total > kLimit)
     fail(path, "config: forecast scratch memory of one sequence would take " + std::to_string(total) +
                    " floats, over the limit of " + std::to_string(kLimit) + " (" +
@@ -226,15 +223,16 @@ void check_scratch(const std::string& path, const Config& cfg, const ConvEncoder
 }
 
 // PyTorch linear [out, in] -> [in, out], with the input index optionally remapped.
-DenseLayer pack_dense(const std::vector<float>& w, const std::vector<float>& bias, int out, int in,
-                      int in_offset = 0, int in_count = -1) {
+DenseLayer pack_dense(const std::vector<float>& w, const std::vector<float>& bias, int out, int in, int in_offset = 0,
+                      int in_count = -1) {
   if (in_count < 0) in_count = in;
   DenseLayer d;
   d.in = in_count;
   d.out = out;
   std::vector<float> t(static_cast<size_t>(in_count) * out);
   for (int o = 0; o < out; ++o)
-    for (int i = 0; i < in_count; ++i) t[static_cast<size_t>(i) * out + o] = w[static_cast<size_t>(o) * in + in_offset + i];
+    for (int i = 0; i < in_count; ++i)
+      t[static_cast<size_t>(i) * out + o] = w[static_cast<size_t>(o) * in + in_offset + i];
   d.weight = kernels::pack_b(t.data(), in_count, out);
   d.bias = bias;
   return d;
@@ -274,8 +272,7 @@ void pack_encoder(const SafetensorsFile& f, const std::string& prefix, int fc_ou
       for (int x = 0; x < s.out_w; ++x) {
         const size_t torch_in = (static_cast<size_t>(c) * s.out_t + t) * s.out_w + x;
         const size_t engine_in = (static_cast<size_t>(t) * s.out_w + x) * s.out_c + c;
-        for (int o = 0; o < fc_out; ++o)
-          b[engine_in * fc_out + o] = w[static_cast<size_t>(o) * features + torch_in];
+        for (int o = 0; o < fc_out; ++o) b[engine_in * fc_out + o] = w[static_cast<size_t>(o) * features + torch_in];
       }
   enc->fc.weight = kernels::pack_b(b.data(), features, fc_out);
   enc->fc.bias = finite_f32(f, prefix + ".fc.bias");
@@ -397,8 +394,8 @@ ConvEncoder make_encoder_geometry(const std::string& path, const Config& cfg, co
                      " rows, fewer than the kernel's " + std::to_string(s.kernel_t) + " with " +
                      (same ? "same" : "valid") + " padding");
     if (!kernels::conv_axis(w, s.kernel_w, s.stride_w, same, &s.out_w, &s.pad_w))
-      fail(path, std::string("config: input_dim = ") + std::to_string(cfg.input_dim) + " is too small for the " +
-                     name + "-term encoder: conv" + std::to_string(l + 1) + " gets " + std::to_string(w) +
+      fail(path, std::string("config: input_dim = ") + std::to_string(cfg.input_dim) + " is too small for the " + name +
+                     "-term encoder: conv" + std::to_string(l + 1) + " gets " + std::to_string(w) +
                      " columns, fewer than the kernel's " + std::to_string(s.kernel_w) + " with " +
                      (same ? "same" : "valid") + " padding");
     t = s.out_t;
@@ -459,9 +456,8 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
   const std::vector<float> fc1_b = finite_f32(f, "decoder.fc1.bias");
   impl->decoder_fc1_long = pack_dense(fc1_w, fc1_b, cfg.decoder_hidden, 2 * cfg.hidden, 0, cfg.hidden);
   impl->decoder_fc1_short = pack_dense(fc1_w, {}, cfg.decoder_hidden, 2 * cfg.hidden, cfg.hidden, cfg.hidden);
-  impl->decoder_fc2 =
-      pack_dense(finite_f32(f, "decoder.fc2.weight"), finite_f32(f, "decoder.fc2.bias"), cfg.input_dim,
-                 cfg.decoder_hidden);
+  impl->decoder_fc2 = pack_dense(finite_f32(f, "decoder.fc2.weight"), finite_f32(f, "decoder.fc2.bias"), cfg.input_dim,
+                                 cfg.decoder_hidden);
   fold_short_fc_into_fc1(impl.get());
   fold_long_fc_into_fc1(impl.get());
   // One block, in the order a forecast reads them (the unfolded layers last: classification

@@ -15,7 +15,7 @@ namespace convmotion {
 struct DenseLayer {
   int in = 0, out = 0;
   kernels::PackedMatrix weight;  // in x out, in 16-column panels
-  std::vector<float> bias;    // out, empty when the layer has none
+  std::vector<float> bias;       // out, empty when the layer has none
 };
 
 // A convolutional encoding module (CEM): three strided convolutions with leaky ReLU, then

@@ -25,9 +25,7 @@ bool host_is_little_endian() {
   return first == 1;
 }
 
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw Error(path + ": " + what);
-}
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw Error(path + ": " + what); }
 
 // a * b, false on overflow of int64.
 bool checked_mul(int64_t a, int64_t b, int64_t* out) {
@@ -51,10 +49,9 @@ int64_t SafetensorsEntry::elements() const {
 }
 
 int dtype_size(const std::string& dtype) {
-  static const std::map<std::string, int> sizes = {
-      {"BOOL", 1}, {"U8", 1}, {"I8", 1},  {"F8_E4M3", 1}, {"F8_E5M2", 1}, {"I16", 2},
-      {"U16", 2},  {"F16", 2}, {"BF16", 2}, {"I32", 4},   {"U32", 4},     {"F32", 4},
-      {"I64", 8},  {"U64", 8}, {"F64", 8}};
+  static const std::map<std::string, int> sizes = {{"BOOL", 1}, {"U8", 1},  {"I8", 1},  {"F8_E4M3", 1}, {"F8_E5M2", 1},
+                                                   {"I16", 2},  {"U16", 2}, {"F16", 2}, {"BF16", 2},    {"I32", 4},
+                                                   {"U32", 4},  {"F32", 4}, {"I64", 8}, {"U64", 8},     {"F64", 8}};
   auto it = sizes.find(dtype);
   return it == sizes.end() ? 0 : it->second;
 }
@@ -86,7 +83,8 @@ SafetensorsFile SafetensorsFile::read(const std::string& path) {
     const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) fail(path, std::string("read error: ") + std::strerror(errno));
-    if (n == 0) fail(path, "file shrank while being read (" + std::to_string(done) + " of " + std::to_string(size) + " bytes)");
+    if (n == 0)
+      fail(path, "file shrank while being read (" + std::to_string(done) + " of " + std::to_string(size) + " bytes)");
     done += static_cast<size_t>(n);
   }
   return parse(path, std::move(bytes));
@@ -101,8 +99,7 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
   if (file_size > kMaxFileBytes)
     fail(path, "file is " + std::to_string(file_size) + " bytes, over the limit of " + std::to_string(kMaxFileBytes));
   if (file_size < 8)
-    fail(path, "file is truncated: " + std::to_string(file_size) +
-                   " bytes, shorter than the 8-byte header length");
+    fail(path, "file is truncated: " + std::to_string(file_size) + " bytes, shorter than the 8-byte header length");
   uint64_t header_size = 0;
   std::memcpy(&header_size, bytes.data(), 8);
   if (header_size > file_size - 8)
@@ -160,8 +157,8 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
       fail(path, where + ": data_offsets [" + std::to_string(e.begin) + ", " + std::to_string(e.end) +
                      "] out of range (data area is " + std::to_string(data_size) + " bytes)");
     if (e.end - e.begin != static_cast<uint64_t>(bytes_needed))
-      fail(path, where + ": data_offsets span " + std::to_string(e.end - e.begin) + " bytes but " + e.dtype +
-                     " " + shape_string(e.shape) + " needs " + std::to_string(bytes_needed));
+      fail(path, where + ": data_offsets span " + std::to_string(e.end - e.begin) + " bytes but " + e.dtype + " " +
+                     shape_string(e.shape) + " needs " + std::to_string(bytes_needed));
     f.entries_[name] = std::move(e);
   }
 
@@ -173,9 +170,10 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
             [](const auto& a, const auto& b) { return a.second->begin < b.second->begin; });
   for (size_t i = 1; i < by_offset.size(); ++i)
     if (by_offset[i].second->begin < by_offset[i - 1].second->end)
-      fail(path, "tensors '" + printable(*by_offset[i - 1].first) + "' [" + std::to_string(by_offset[i - 1].second->begin) +
-                     ", " + std::to_string(by_offset[i - 1].second->end) + ") and '" + printable(*by_offset[i].first) +
-                     "' [" + std::to_string(by_offset[i].second->begin) + ", " + std::to_string(by_offset[i].second->end) +
+      fail(path, "tensors '" + printable(*by_offset[i - 1].first) + "' [" +
+                     std::to_string(by_offset[i - 1].second->begin) + ", " +
+                     std::to_string(by_offset[i - 1].second->end) + ") and '" + printable(*by_offset[i].first) + "' [" +
+                     std::to_string(by_offset[i].second->begin) + ", " + std::to_string(by_offset[i].second->end) +
                      ") overlap in the data area");
 
   f.bytes_ = std::move(bytes);

@@ -55,7 +55,7 @@ class WorkerPool {
   };
   std::unique_ptr<Share[]> shares_;
   std::atomic<uint64_t> generation_{0};  // of the last run published
-  std::atomic<int> finished_{0};  // parts done in the current run
+  std::atomic<int> finished_{0};         // parts done in the current run
   std::atomic<int> sleeping_workers_{0};
   std::atomic<bool> caller_sleeping_{false};
   std::atomic<bool> stop_{false};

@@ -20,8 +20,8 @@ int main(int argc, char** argv) {
     c["channels"] = {64, 128, 128};
     c["hidden"] = 512;
     c["decoder_hidden"] = 512;
-    c["classes"] = {"basketball", "basketball_signal", "directing_traffic", "jumping",
-                    "running",    "soccer",            "walking",           "washwindow"};
+    c["classes"] = {"basketball", "basketball_signal", "directing_traffic", "jumping", "running",
+                    "soccer",     "walking",           "washwindow"};
     c["dataset"] = "cmu-random";
     convmotion::testing::TensorFileSpec spec = convmotion::testing::random_model(c, 7);
     convmotion::testing::rescale_to_fan_in(spec, 100);

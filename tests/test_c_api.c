@@ -16,13 +16,13 @@
 
 static int checks = 0, failures = 0;
 
-#define CHECK(cond)                                                          \
-  do {                                                                       \
-    ++checks;                                                                \
-    if (!(cond)) {                                                           \
+#define CHECK(cond)                                                            \
+  do {                                                                         \
+    ++checks;                                                                  \
+    if (!(cond)) {                                                             \
       fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-      ++failures;                                                            \
-    }                                                                        \
+      ++failures;                                                              \
+    }                                                                          \
   } while (0)
 
 /* `call` returns `want`; when it is an error, the message contains `needle`. */
@@ -201,8 +201,8 @@ static void test_forecaster(const convmotion_model* model, const Tensor* seeds, 
   CHECK_STATUS(convmotion_forecaster_forecast(f, seeds->data, seeds->count, cases, horizon, out, want->count),
                CONVMOTION_OK, NULL);
   double err = worst_error(out, want->data, want->count);
-  printf("[ c api ] forecaster: worst relative error vs reference over %d cases x %d frames: %.3g\n", cases,
-         horizon, err);
+  printf("[ c api ] forecaster: worst relative error vs reference over %d cases x %d frames: %.3g\n", cases, horizon,
+         err);
   CHECK(err < 1e-5);
 
   /* A batch above max_batch runs in chunks; each case gets exactly its batch result. */
@@ -240,14 +240,15 @@ static void test_forecaster(const convmotion_model* model, const Tensor* seeds, 
   const size_t n = seeds->count;
   CHECK_STATUS(convmotion_forecaster_forecast(NULL, seeds->data, n, cases, horizon, out, want->count),
                CONVMOTION_ERROR_ARGUMENT, "forecaster is NULL");
-  CHECK_STATUS(convmotion_forecaster_forecast(f, NULL, n, cases, horizon, out, want->count),
-               CONVMOTION_ERROR_ARGUMENT, "seeds is NULL");
+  CHECK_STATUS(convmotion_forecaster_forecast(f, NULL, n, cases, horizon, out, want->count), CONVMOTION_ERROR_ARGUMENT,
+               "seeds is NULL");
   CHECK_STATUS(convmotion_forecaster_forecast(f, seeds->data, n - 1, cases, horizon, out, want->count),
-               CONVMOTION_ERROR_ARGUMENT, "seeds holds 7649 floats, expected batch 3 x seed_length 50 x raw_dim 51 = 7650");
+               CONVMOTION_ERROR_ARGUMENT,
+               "seeds holds 7649 floats, expected batch 3 x seed_length 50 x raw_dim 51 = 7650");
   CHECK_STATUS(convmotion_forecaster_forecast(f, seeds->data, n, 0, horizon, out, want->count),
                CONVMOTION_ERROR_ARGUMENT, "batch must be >= 1, got 0");
-  CHECK_STATUS(convmotion_forecaster_forecast(f, seeds->data, n, cases, 0, out, want->count),
-               CONVMOTION_ERROR_ARGUMENT, "horizon must be >= 1, got 0");
+  CHECK_STATUS(convmotion_forecaster_forecast(f, seeds->data, n, cases, 0, out, want->count), CONVMOTION_ERROR_ARGUMENT,
+               "horizon must be >= 1, got 0");
   CHECK_STATUS(convmotion_forecaster_forecast(f, seeds->data, n, cases, horizon, NULL, want->count),
                CONVMOTION_ERROR_ARGUMENT, "out is NULL");
   CHECK_STATUS(convmotion_forecaster_forecast(f, seeds->data, n, cases, horizon, out, want->count + 1),

@@ -118,7 +118,8 @@ TEST(CliPredict, OutputDashWritesToStdout) {
   TempDir dir;
   const std::string seed = dir.path("seed.csv");
   testing::write_text(seed, format_pose_csv(f.seed(1), f.model->config().seed_length, f.model->config().raw_dim));
-  const CommandResult r = motionpred("predict --model " + quote(f.path) + " --input " + quote(seed) + " --output - -H 7");
+  const CommandResult r =
+      motionpred("predict --model " + quote(f.path) + " --input " + quote(seed) + " --output - -H 7");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const PoseTable t = parse_pose_csv(r.out, "stdout", f.model->config().raw_dim);
   EXPECT_EQ(t.values, library_forecast(f, f.seed(1), 7));
@@ -134,7 +135,8 @@ TEST(CliPredict, EveryTwoPicksTheRightRows) {
     // Distractors everywhere (another case's frames), the seed only on the rows taken.
     std::vector<float> table(static_cast<size_t>(rows) * raw);
     for (int r = 0; r < rows; ++r)
-      std::memcpy(&table[static_cast<size_t>(r) * raw], f.seed(2) + static_cast<size_t>(r % S) * raw, raw * sizeof(float));
+      std::memcpy(&table[static_cast<size_t>(r) * raw], f.seed(2) + static_cast<size_t>(r % S) * raw,
+                  raw * sizeof(float));
     const int kept = (rows + 1) / 2;
     for (int k = 0; k < S; ++k)
       std::memcpy(&table[static_cast<size_t>(2 * (kept - S + k)) * raw], f.seed(0) + static_cast<size_t>(k) * raw,
@@ -159,7 +161,8 @@ TEST(CliPredict, SeveralInputsRunAsOneBatchIntoTheOutputDirectory) {
     testing::write_text(in.path(names[c]), format_pose_csv(f.seed(c), S, raw));
     inputs += " --input " + quote(in.path(names[c]));
   }
-  const CommandResult r = motionpred("predict -H 9 --model " + quote(f.path) + inputs + " --output " + quote(out.dir()));
+  const CommandResult r =
+      motionpred("predict -H 9 --model " + quote(f.path) + inputs + " --output " + quote(out.dir()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // The model has classes: one line per input on stderr names the recognized action.
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 3) << r.err;
@@ -182,8 +185,8 @@ TEST(CliPredict, AcceptsTheDatasetFilesVariations) {
   crlf.resize(crlf.size() - 2);
   TempDir dir;
   testing::write_text(dir.path("seed.csv"), "\xEF\xBB\xBF" + crlf);
-  const CommandResult r = motionpred("predict -H 3 --model " + quote(f.path) + " --input " + quote(dir.path("seed.csv")) +
-                                     " --output -");
+  const CommandResult r =
+      motionpred("predict -H 3 --model " + quote(f.path) + " --input " + quote(dir.path("seed.csv")) + " --output -");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(parse_pose_csv(r.out, "stdout", raw).values, library_forecast(f, f.seed(0), 3));
 }
@@ -246,8 +249,8 @@ class CliBadInput : public ::testing::Test {
   void expect_seed_rejected(const std::string& text, std::initializer_list<std::string> pieces) {
     const std::string seed = dir_.path("seed.csv"), out = dir_.path("out.csv");
     testing::write_text(seed, text);
-    const CommandResult r = motionpred("predict --model " + quote(f_.path) + " --input " + quote(seed) +
-                                       " --output " + quote(out));
+    const CommandResult r =
+        motionpred("predict --model " + quote(f_.path) + " --input " + quote(seed) + " --output " + quote(out));
     expect_one_line_error(r, pieces);
     EXPECT_FALSE(testing::file_exists(out));
     EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"seed.csv"}));
@@ -294,17 +297,18 @@ TEST_F(CliBadInput, RaggedRow) {
   const size_t last_comma = text.rfind(',', end);
   text.erase(last_comma, end - last_comma);
   expect_seed_rejected(text, {dir_.path("seed.csv") + ":7:" + std::to_string(last_comma - begin + 1) + ": line has " +
-                                  std::to_string(raw() - 1) + " numbers, expected " + std::to_string(raw())});
+                              std::to_string(raw() - 1) + " numbers, expected " + std::to_string(raw())});
   // Line 3 with one number too many: the column is where the surplus number starts.
   const std::string first = seed_text().substr(0, seed_text().find('\n'));
   expect_seed_rejected(with_line(3, first + ",1.5"), {dir_.path("seed.csv") + ":3:" + std::to_string(first.size() + 2) +
-                                                          ": line has " + std::to_string(raw() + 1) + " numbers"});
+                                                      ": line has " + std::to_string(raw() + 1) + " numbers"});
 }
 
 TEST_F(CliBadInput, NonNumeric) {
   size_t col = 0;
   const std::string text = with_field(12, 5, "walk", &col);
-  expect_seed_rejected(text, {dir_.path("seed.csv") + ":12:" + std::to_string(col) + ": field 5: 'walk' is not a number"});
+  expect_seed_rejected(text,
+                       {dir_.path("seed.csv") + ":12:" + std::to_string(col) + ": field 5: 'walk' is not a number"});
 }
 
 TEST_F(CliBadInput, NanAndInf) {
@@ -312,8 +316,8 @@ TEST_F(CliBadInput, NanAndInf) {
     SCOPED_TRACE(v);
     size_t col = 0;
     const std::string text = with_field(20, 3, v, &col);
-    expect_seed_rejected(text, {dir_.path("seed.csv") + ":20:" + std::to_string(col) + ": field 3: '" + v +
-                                "' is not a finite number"});
+    expect_seed_rejected(
+        text, {dir_.path("seed.csv") + ":20:" + std::to_string(col) + ": field 3: '" + v + "' is not a finite number"});
   }
 }
 
@@ -323,8 +327,8 @@ TEST_F(CliBadInput, TrailingGarbageInANumber) {
     size_t col = 0;
     const std::string text = with_field(2, 1, v, &col);
     const size_t number = std::string(v) == "1e" ? 1 : 3;  // characters from_chars accepts
-    expect_seed_rejected(text, {dir_.path("seed.csv") + ":2:" + std::to_string(col + number) +
-                                ": field 1: trailing characters"});
+    expect_seed_rejected(
+        text, {dir_.path("seed.csv") + ":2:" + std::to_string(col + number) + ": field 1: trailing characters"});
   }
 }
 
@@ -339,7 +343,8 @@ TEST_F(CliBadInput, AnExistingOutputFileIsLeftUntouched) {
   const std::string seed = dir_.path("seed.csv"), out = dir_.path("out.csv");
   testing::write_text(seed, with_line(5, "1,2"));
   testing::write_text(out, "previous results\n");
-  const CommandResult r = motionpred("predict --model " + quote(f_.path) + " --input " + quote(seed) + " --output " + quote(out));
+  const CommandResult r =
+      motionpred("predict --model " + quote(f_.path) + " --input " + quote(seed) + " --output " + quote(out));
   expect_one_line_error(r, {seed + ":5:"});
   EXPECT_EQ(testing::read_text(out), "previous results\n");
   EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"out.csv", "seed.csv"}));
@@ -385,16 +390,18 @@ TEST_F(CliBadInput, OutputDirectoryMissing) {
   expect_one_line_error(r, {out + ": cannot create the output file: folder " + dir_.path("no/such/dir")});
   // A path through a plain file.
   const std::string through = dir_.path("seed.csv") + "/out.csv";
-  const CommandResult file = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
-                                        " --output " + quote(through));
-  expect_one_line_error(file, {through + ": cannot create the output file: " + dir_.path("seed.csv") + " is not a folder"});
+  const CommandResult file = motionpred("predict --model " + quote(f_.path) + " --input " +
+                                        quote(dir_.path("seed.csv")) + " --output " + quote(through));
+  expect_one_line_error(file,
+                        {through + ": cannot create the output file: " + dir_.path("seed.csv") + " is not a folder"});
   // Several inputs need an existing directory.
-  const CommandResult batch = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
-                                         " --input " + quote(dir_.path("seed.csv")) + " --output " + quote(dir_.path("no")));
+  const CommandResult batch =
+      motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) + " --input " +
+                 quote(dir_.path("seed.csv")) + " --output " + quote(dir_.path("no")));
   expect_one_line_error(batch, {dir_.path("no") + ": with several inputs, --output must be an existing directory"});
   // A single input whose output is a directory.
-  const CommandResult isdir = motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("seed.csv")) +
-                                         " --output " + quote(dir_.dir()));
+  const CommandResult isdir = motionpred("predict --model " + quote(f_.path) + " --input " +
+                                         quote(dir_.path("seed.csv")) + " --output " + quote(dir_.dir()));
   expect_one_line_error(isdir, {dir_.dir() + ": is a directory"});
   EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"seed.csv"}));
 }
@@ -450,7 +457,8 @@ TEST_F(CliBadInput, DivergingForecastWritesNothing) {
   std::filesystem::remove(out);
   const CommandResult r = motionpred("predict -q -H 25 --model " + quote(model) + " --input " +
                                      quote(dir_.path("seed.csv")) + " --output " + quote(out));
-  expect_one_line_error(r, {dir_.path("seed.csv") + ": the forecast diverged: frame ", "is not finite; nothing was written"});
+  expect_one_line_error(
+      r, {dir_.path("seed.csv") + ": the forecast diverged: frame ", "is not finite; nothing was written"});
   std::printf("[ diverge ] %s", r.err.c_str());
   EXPECT_FALSE(testing::file_exists(out));
   EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"diverging.safetensors", "seed.csv"}));

@@ -62,10 +62,21 @@ TEST(Csv, MissingFinalNewline) {
 }
 
 TEST(Csv, ByteOrderMarkIsSkipped) {
-  EXPECT_EQ(parse("\xEF\xBB\xBF" "1,2\n3,4\n", 2).values, (std::vector<float>{1, 2, 3, 4}));
-  EXPECT_EQ(parse("\xEF\xBB\xBF" "a,b\n3,4\n", 2).rows, 1);
+  EXPECT_EQ(parse("\xEF\xBB\xBF"
+                  "1,2\n3,4\n",
+                  2)
+                .values,
+            (std::vector<float>{1, 2, 3, 4}));
+  EXPECT_EQ(parse("\xEF\xBB\xBF"
+                  "a,b\n3,4\n",
+                  2)
+                .rows,
+            1);
   // Columns count from after the mark.
-  EXPECT_STARTS_WITH(error_of("\xEF\xBB\xBF" "1,q", 2), "seed.csv:1:3: field 2:");
+  EXPECT_STARTS_WITH(error_of("\xEF\xBB\xBF"
+                              "1,q",
+                              2),
+                     "seed.csv:1:3: field 2:");
 }
 
 TEST(Csv, TrailingBlankLinesAreIgnored) {
@@ -175,16 +186,20 @@ TEST(Csv, NonNumeric) {
   EXPECT_EQ(error_of("1,++1\n", 2), "seed.csv:1:3: field 2: '++1' is not a number");
   EXPECT_EQ(error_of("1,+\n", 2), "seed.csv:1:3: field 2: '+' is not a number");
   // Control bytes are not echoed raw.
-  EXPECT_EQ(error_of(std::string_view("1,\x01\x02\n", 5), 2), "seed.csv:1:3: field 2: '?" "?' is not a number");
+  EXPECT_EQ(error_of(std::string_view("1,\x01\x02\n", 5), 2),
+            "seed.csv:1:3: field 2: '?"
+            "?' is not a number");
 }
 
 TEST(Csv, NanAndInfAreRejected) {
-  for (const char* v : {"nan", "NaN", "NAN", "-nan", "nan(123)", "inf", "Inf", "-inf", "+inf", "infinity", "-Infinity"}) {
+  for (const char* v :
+       {"nan", "NaN", "NAN", "-nan", "nan(123)", "inf", "Inf", "-inf", "+inf", "infinity", "-Infinity"}) {
     SCOPED_TRACE(v);
     EXPECT_EQ(error_of("1,2\n3," + std::string(v) + "\n", 2),
               "seed.csv:2:3: field 2: '" + std::string(v) + "' is not a finite number (NaN and Inf are rejected)");
     // On the first line too, where words could otherwise start a header.
-    EXPECT_STARTS_WITH(error_of(std::string(v) + ",2\n", 2), "seed.csv:1:1: field 1: '" + std::string(v) + "' is not a finite number");
+    EXPECT_STARTS_WITH(error_of(std::string(v) + ",2\n", 2),
+                       "seed.csv:1:1: field 1: '" + std::string(v) + "' is not a finite number");
   }
 }
 
@@ -217,7 +232,8 @@ TEST(Csv, OverLongLine) {
   limits.max_line_bytes = 16;
   EXPECT_EQ(parse("1,2,3,4,5,6,7,89\n", 8, limits).rows, 1);  // exactly 16 bytes
   EXPECT_EQ(error_of("1,2,3,4,5,6,7,8,9\n", 9, limits), "seed.csv:1:17: line is longer than the limit of 16 bytes");
-  EXPECT_EQ(error_of("1\n2\n33333333333333333\n", 1, limits), "seed.csv:3:17: line is longer than the limit of 16 bytes");
+  EXPECT_EQ(error_of("1\n2\n33333333333333333\n", 1, limits),
+            "seed.csv:3:17: line is longer than the limit of 16 bytes");
 }
 
 TEST(Csv, FileOverTheSizeLimit) {
@@ -231,7 +247,8 @@ TEST(Csv, OutOfFloatRange) {
   EXPECT_EQ(error_of("1,-3.5e38\n", 2), "seed.csv:1:3: field 2: '-3.5e38' is out of the float range");
   EXPECT_EQ(error_of("1e400,1\n", 2), "seed.csv:1:1: field 1: '1e400' is out of the float range");
   const std::string digits(50, '9');
-  EXPECT_EQ(error_of("1," + digits + "\n", 2), "seed.csv:1:3: field 2: '" + digits.substr(0, 40) + "...' is out of the float range");
+  EXPECT_EQ(error_of("1," + digits + "\n", 2),
+            "seed.csv:1:3: field 2: '" + digits.substr(0, 40) + "...' is out of the float range");
 }
 
 TEST(Csv, LongBadFieldsAreShortenedInTheMessage) {

@@ -205,7 +205,7 @@ TEST(Euler, FrameConversionZeroesDims0To5AndConvertsEveryTriple) {
 
 TEST(DimsRule, KeepsDimsWhosePopulationStdExceedsThreshold) {
   // two frames: population std = |a - b| / 2, sample std = |a - b| / sqrt(2)
-  const std::vector<double> v = {0.0, 0.0, 0.0, 5.0,  // frame 0
+  const std::vector<double> v = {0.0,    0.0,    0.0,    5.0,  // frame 0
                                  2.1e-4, 1.9e-4, 2.0e-4, 5.0};
   // dim 0: std 1.05e-4 kept; dim 1: 0.95e-4 dropped (its sample std, 1.34e-4, would pass);
   // dim 2: exactly 1e-4 (rounded), not above; dim 3: constant.
@@ -292,8 +292,7 @@ TEST(CmuEvaluation, SmallModelOnRealTestDataEqualsPythonReference) {
   const json got = run_eval_json(kSmallModel, kCmuData, 8);
   expect_same_evaluation(got, want, 1e-4);
   EXPECT_EQ(got["actions"]["basketball_signal"], "absent");
-  EXPECT_EQ(got["absent_files"]["basketball_signal"],
-            kCmuData + "/test/basketball_signal/basketball_signal_1.txt");
+  EXPECT_EQ(got["absent_files"]["basketball_signal"], kCmuData + "/test/basketball_signal/basketball_signal_1.txt");
   EXPECT_FALSE(got["actions"]["walking"].contains("model_ci95"));  // intervals only past 8 windows
 }
 
@@ -367,8 +366,8 @@ struct H36mFixture {
     std::filesystem::create_directories(dir.path("data/S5"));
     t::write_text(dir.path("data/S5/walking_1.txt"), csv_rows(quadratic_motion(200), 99));
     t::write_text(dir.path("data/S5/walking_2.txt"), csv_rows(quadratic_motion(230), 99));
-    t::write_text(dir.path("data/S5/eating_1.txt"), csv_rows(smooth_motion(360, 1), 99));  // 180 frames
-    t::write_text(dir.path("data/S5/eating_2.txt"), csv_rows(smooth_motion(379, 2), 99));  // 190 frames
+    t::write_text(dir.path("data/S5/eating_1.txt"), csv_rows(smooth_motion(360, 1), 99));   // 180 frames
+    t::write_text(dir.path("data/S5/eating_2.txt"), csv_rows(smooth_motion(379, 2), 99));   // 190 frames
     t::write_text(dir.path("data/S5/smoking_1.txt"), csv_rows(smooth_motion(400, 3), 99));  // no smoking_2
     json cfg = t::small_config(true);
     cfg["raw_dim"] = 99;
@@ -526,8 +525,7 @@ TEST(CmuEvaluation, DivergingForecastIsAnErrorNotANumberInTheTable) {
     ev::evaluate(convmotion::Model::load(d.path("m.safetensors")), "m.safetensors", o);
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("m.safetensors: the forecast diverged on soccer (window 1"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("m.safetensors: the forecast diverged on soccer (window 1"), std::string::npos)
         << e.what();
   }
 }
@@ -549,7 +547,8 @@ void expect_one_line_error(const t::CommandResult& r, const std::vector<std::str
   EXPECT_EQ(r.out, "");
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("motionpred: ", 0), 0u) << r.err;
-  for (const std::string& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << "missing '" << p << "' in " << r.err;
+  for (const std::string& p : parts)
+    EXPECT_NE(r.err.find(p), std::string::npos) << "missing '" << p << "' in " << r.err;
 }
 
 std::string cmu_rows(int rows, int cols = 117, uint32_t seed = 5) {
@@ -566,8 +565,9 @@ TEST(EvalCli, TablePrintsEveryActionWithAbsentOnesNamed) {
   for (const char* s : {"basketball ", "jumping ", "running ", "soccer ", "walking ", "washwindow ", "zero-velocity",
                         "80 ms", "1000 ms", "average (6 present)", "average_5", "noisy"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s;
-  EXPECT_NE(r.out.find("basketball_signal     absent (no " + kCmuData + "/test/basketball_signal/basketball_signal_1.txt)"),
-            std::string::npos)
+  EXPECT_NE(
+      r.out.find("basketball_signal     absent (no " + kCmuData + "/test/basketball_signal/basketball_signal_1.txt)"),
+      std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("directing_traffic     absent"), std::string::npos);
   // running's 82 frames leave randint(0, 7): starts 2 6 4 3 1 3 1 4, of which 5 differ
@@ -675,9 +675,9 @@ TEST(EvalCli, TestFileTooShortForTheProtocolIsAOneLineError) {
   t::TempDir d;
   std::filesystem::create_directories(d.path("test/jumping"));
   t::write_text(d.path("test/jumping/jumping_1.txt"), cmu_rows(150));  // 75 frames: randint(0, 0)
-  expect_one_line_error(cli.eval("--model " + kSmallModel + " --data " + d.dir()),
-                        {d.path("test/jumping/jumping_1.txt"), "75 frames after taking every second row",
-                         "more than 75"});
+  expect_one_line_error(
+      cli.eval("--model " + kSmallModel + " --data " + d.dir()),
+      {d.path("test/jumping/jumping_1.txt"), "75 frames after taking every second row", "more than 75"});
 }
 
 TEST(EvalCli, WrongColumnCountNamesFileLineAndColumn) {
@@ -697,8 +697,7 @@ TEST(EvalCli, ModelWhoseRawDimIsNotTheProtocolsIsAOneLineError) {
   const std::string small = kFixtures + "/valid_d45.safetensors";  // raw_dim 51, dataset "fixture"
   expect_one_line_error(cli.eval("--model " + small + " --data " + d.dir() + " --protocol cmu"),
                         {small, "raw_dim 51", "cmu protocol needs 117"});
-  expect_one_line_error(cli.eval("--model " + small + " --data " + d.dir()),
-                        {"dataset is 'fixture'", "--protocol"});
+  expect_one_line_error(cli.eval("--model " + small + " --data " + d.dir()), {"dataset is 'fixture'", "--protocol"});
 }
 
 TEST(EvalCli, H36mFileTooShortIsAOneLineError) {

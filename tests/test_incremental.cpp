@@ -208,8 +208,10 @@ TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
               static_cast<long long>(engine.rows_computed()), static_cast<long long>(plain));
   EXPECT_LT(engine.rows_computed(), plain / 3);
   // Multiply-adds follow the rows: a little over half of the naive count here.
-  const double executed = static_cast<double>(engine.multiply_adds()), naive = static_cast<double>(model->multiply_adds(25));
-  std::printf("[ incremental ] multiply-adds executed %.0f vs naive %.0f (%.0f%%)\n", executed, naive, 100 * executed / naive);
+  const double executed = static_cast<double>(engine.multiply_adds()),
+               naive = static_cast<double>(model->multiply_adds(25));
+  std::printf("[ incremental ] multiply-adds executed %.0f vs naive %.0f (%.0f%%)\n", executed, naive,
+              100 * executed / naive);
   EXPECT_LT(executed, 0.7 * naive);
   EXPECT_GT(executed, 0.2 * naive);
   Forecaster forecaster(model, 1, 1);
@@ -377,7 +379,8 @@ void expect_stream_equals_fresh(const std::shared_ptr<const Model>& model, int t
   const auto phase = testing::random_floats(c.raw_dim, 23, 0.f, 6.f);
   for (int t = 0; t < total; ++t)
     for (int d = 0; d < c.raw_dim; ++d)
-      frames[static_cast<size_t>(t) * c.raw_dim + d] = 0.5f * std::sin(0.11f * t + phase[d]) + 0.1f * std::cos(0.37f * t * d);
+      frames[static_cast<size_t>(t) * c.raw_dim + d] =
+          0.5f * std::sin(0.11f * t + phase[d]) + 0.1f * std::cos(0.37f * t * d);
   StreamingForecaster stream(model);
   Forecaster fresh(model, 1, 1);
   std::vector<float> got(static_cast<size_t>(horizon) * c.raw_dim), want(got.size());

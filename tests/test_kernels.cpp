@@ -62,11 +62,11 @@ void expect_matches_naive(const ConvShape& s, uint32_t seed) {
 }
 
 TEST(Convolution, Im2colGemmMatchesNaiveValidPadding) {
-  expect_matches_naive(make_shape(20, 70, 1, 64, 2, 7, 2, 2, false), 1);   // CMU short conv1
+  expect_matches_naive(make_shape(20, 70, 1, 64, 2, 7, 2, 2, false), 1);    // CMU short conv1
   expect_matches_naive(make_shape(10, 32, 64, 128, 2, 7, 2, 2, false), 2);  // CMU short conv2
   expect_matches_naive(make_shape(49, 70, 1, 5, 2, 7, 2, 2, false), 3);
-  expect_matches_naive(make_shape(13, 47, 3, 7, 2, 7, 2, 2, false), 4);    // odd sizes
-  expect_matches_naive(make_shape(9, 11, 5, 3, 3, 5, 3, 2, false), 5);     // other kernel / stride
+  expect_matches_naive(make_shape(13, 47, 3, 7, 2, 7, 2, 2, false), 4);  // odd sizes
+  expect_matches_naive(make_shape(9, 11, 5, 3, 3, 5, 3, 2, false), 5);   // other kernel / stride
 }
 
 TEST(Convolution, Im2colGemmMatchesNaiveSamePadding) {
@@ -159,10 +159,10 @@ TEST(PackedGemm, RowsDoNotDependOnHowManyRowsOrPanelsACallCovers) {
     for (int i = 0; i < m; i += rows) {
       const int r = std::min(rows, m - i);
       // Split the panels in two calls too, as two threads would.
-      kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed, part.data() + static_cast<size_t>(i) * n,
-                           n, false, {}, 0, 2);
-      kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed, part.data() + static_cast<size_t>(i) * n,
-                           n, false, {}, 2, packed.panels());
+      kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed,
+                           part.data() + static_cast<size_t>(i) * n, n, false, {}, 0, 2);
+      kernels::packed_gemm(r, a.data() + static_cast<size_t>(i) * k, k, packed,
+                           part.data() + static_cast<size_t>(i) * n, n, false, {}, 2, packed.panels());
     }
     EXPECT_EQ(part, all) << rows << " rows a call";
   }

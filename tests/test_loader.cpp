@@ -104,9 +104,9 @@ int64_t get_i64(const testing::RawTensor& t, size_t i) {
 }
 
 const char* const kRequiredTensors[] = {
-    "long.conv1.weight",  "long.conv2.weight",  "long.conv3.weight",  "long.fc.weight",     "long.fc.bias",
-    "short.conv1.weight", "short.conv2.weight", "short.conv3.weight", "short.fc.weight",    "short.fc.bias",
-    "decoder.fc1.weight", "decoder.fc1.bias",   "decoder.fc2.weight", "decoder.fc2.bias",   "norm.mean",
+    "long.conv1.weight",  "long.conv2.weight",  "long.conv3.weight",  "long.fc.weight",   "long.fc.bias",
+    "short.conv1.weight", "short.conv2.weight", "short.conv3.weight", "short.fc.weight",  "short.fc.bias",
+    "decoder.fc1.weight", "decoder.fc1.bias",   "decoder.fc2.weight", "decoder.fc2.bias", "norm.mean",
     "norm.std",           "norm.dims_to_use"};
 
 class Loader : public ::testing::Test {
@@ -149,7 +149,8 @@ class Loader : public ::testing::Test {
   }
   void expect_rejected(const std::string& path, std::initializer_list<std::string> pieces) {
     const std::string what = load_error(path);
-    for (const std::string& piece : pieces) EXPECT_NE(what.find(piece), std::string::npos) << "'" << piece << "' not in: " << what;
+    for (const std::string& piece : pieces)
+      EXPECT_NE(what.find(piece), std::string::npos) << "'" << piece << "' not in: " << what;
   }
 };
 
@@ -369,8 +370,9 @@ TEST_F(Loader, OffsetsOutOfRange) {
   p.header["norm.std"]["data_offsets"] = {size - 100, size + 92};
   expect_rejected(write(join(p)),
                   {"tensor 'norm.std': data_offsets [" + std::to_string(size - 100) + ", " + std::to_string(size + 92) +
-                       "] out of range (data area is " + std::to_string(size) + " bytes)"});
-  p.header["norm.std"]["data_offsets"] = {std::numeric_limits<uint64_t>::max() - 191, std::numeric_limits<uint64_t>::max()};
+                   "] out of range (data area is " + std::to_string(size) + " bytes)"});
+  p.header["norm.std"]["data_offsets"] = {std::numeric_limits<uint64_t>::max() - 191,
+                                          std::numeric_limits<uint64_t>::max()};
   expect_rejected(write(join(p)), {"tensor 'norm.std'", "out of range"});
 }
 
@@ -430,7 +432,8 @@ TEST_F(Loader, UnknownFormatVersion) {
   TensorFileSpec spec = valid();
   for (const char* v : {"2", "0", "1.0", ""}) {
     spec.metadata["format_version"] = v;
-    expect_rejected(write(spec), {std::string("unknown format_version \"") + v + "\" (this engine reads version \"1\")"});
+    expect_rejected(write(spec),
+                    {std::string("unknown format_version \"") + v + "\" (this engine reads version \"1\")"});
   }
   spec.metadata.erase("format_version");
   expect_rejected(write(spec), {"__metadata__ has no 'format_version'"});
@@ -529,7 +532,9 @@ TEST_F(Loader, ConfigValuesOutOfRange) {
       {"window", 0, "config.window = 0 is out of range"},
       {"frame_ms", 0, "config.frame_ms = 0 is out of range"},
       {"channels", {3, 0, 5}, "config.channels entries must be integers in [1, 65536], got [3,0,5]"},
-      {"channels", {3, std::numeric_limits<uint64_t>::max(), 5}, "config.channels entries must be integers in [1, 65536]"},
+      {"channels",
+       {3, std::numeric_limits<uint64_t>::max(), 5},
+       "config.channels entries must be integers in [1, 65536]"},
       {"kernel", {2, 65}, "config.kernel entries must be integers in [1, 64], got [2,65]"},
       {"stride", {0, 2}, "config.stride entries must be integers in [1, 64], got [0,2]"},
       {"padding", "full", "config.padding is \"full\", expected \"valid\" or \"same\""},
@@ -584,11 +589,11 @@ TEST_F(Loader, WrongShape) {
   TensorFileSpec spec = valid();
   // Same element count, transposed: only the shape check can catch it.
   spec.tensors["decoder.fc1.weight"].shape = {16, 6};
-  expect_rejected(write(spec),
-                  {"tensor 'decoder.fc1.weight': shape [6, 16] expected from the config, got [16, 6]"});
+  expect_rejected(write(spec), {"tensor 'decoder.fc1.weight': shape [6, 16] expected from the config, got [16, 6]"});
   spec = valid();
   spec.tensors["long.conv1.weight"] = testing::f32_tensor({3, 1, 7, 2}, std::vector<float>(42, 0.1f));
-  expect_rejected(write(spec), {"tensor 'long.conv1.weight': shape [3, 1, 2, 7] expected from the config, got [3, 1, 7, 2]"});
+  expect_rejected(write(spec),
+                  {"tensor 'long.conv1.weight': shape [3, 1, 2, 7] expected from the config, got [3, 1, 7, 2]"});
   spec = valid();
   spec.tensors["norm.mean"] = testing::f32_tensor({1, 48}, std::vector<float>(48, 0.f));
   expect_rejected(write(spec), {"tensor 'norm.mean': shape [48] expected from the config, got [1, 48]"});
@@ -625,7 +630,8 @@ TEST_F(Loader, ConfigDecoderHiddenDisagreesWithTensors) {
 TEST_F(Loader, ConfigChannelsDisagreeWithTensors) {
   json c = testing::small_config();
   c["channels"] = {3, 4, 6};
-  expect_config_rejected(c, {"tensor 'long.conv3.weight': shape [6, 4, 2, 7] expected from the config, got [5, 4, 2, 7]"});
+  expect_config_rejected(c,
+                         {"tensor 'long.conv3.weight': shape [6, 4, 2, 7] expected from the config, got [5, 4, 2, 7]"});
 }
 
 TEST_F(Loader, ConfigInputDimDisagreesWithTensors) {
@@ -649,7 +655,8 @@ TEST_F(Loader, ConfigClassesDisagreeWithTensors) {
 TEST_F(Loader, ConfigKernelDisagreesWithTensors) {
   json c = testing::small_config();
   c["kernel"] = {2, 5};
-  expect_config_rejected(c, {"tensor 'long.conv1.weight': shape [3, 1, 2, 5] expected from the config, got [3, 1, 2, 7]"});
+  expect_config_rejected(c,
+                         {"tensor 'long.conv1.weight': shape [3, 1, 2, 5] expected from the config, got [3, 1, 2, 7]"});
 }
 
 TEST_F(Loader, WindowTooShortForValidPadding) {

@@ -128,7 +128,8 @@ TEST(Model, ParameterCountAndCostComeFromTheConfig) {
   EXPECT_EQ(f.model->parameter_count(), params);
   EXPECT_GT(f.model->multiply_adds(25), f.model->multiply_adds(1));
   // The long-term encoder runs once: cost is affine in the horizon.
-  EXPECT_EQ(f.model->multiply_adds(3) - f.model->multiply_adds(2), f.model->multiply_adds(2) - f.model->multiply_adds(1));
+  EXPECT_EQ(f.model->multiply_adds(3) - f.model->multiply_adds(2),
+            f.model->multiply_adds(2) - f.model->multiply_adds(1));
 }
 
 TEST(Forecaster, RejectsBadArguments) {

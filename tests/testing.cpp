@@ -80,8 +80,8 @@ TensorFileSpec random_model(const nlohmann::json& config, uint32_t seed, float g
   };
   for (const char* prefix : {"long", "short"}) {
     const bool is_long = std::string(prefix) == "long";
-    const ConvEncoder geo = make_encoder_geometry("test", c, prefix, is_long ? config["long_frames"].get<int>()
-                                                                              : config["window"].get<int>());
+    const ConvEncoder geo = make_encoder_geometry(
+        "test", c, prefix, is_long ? config["long_frames"].get<int>() : config["window"].get<int>());
     int in_c = 1;
     for (int l = 0; l < 3; ++l) {
       add(std::string(prefix) + ".conv" + std::to_string(l + 1) + ".weight",

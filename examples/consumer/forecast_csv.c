@@ -6,7 +6,6 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <convmotion/convmotion.h>
-
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -110,7 +109,8 @@ int main(int argc, char** argv) {
   const int classes = convmotion_model_num_classes(model);
   if (classes > 0) {
     float* p = malloc((size_t)classes * sizeof(float));
-    if (p != NULL && convmotion_forecaster_classify(forecaster, seed, seed_len, 1, p, (size_t)classes) == CONVMOTION_OK) {
+    if (p != NULL &&
+        convmotion_forecaster_classify(forecaster, seed, seed_len, 1, p, (size_t)classes) == CONVMOTION_OK) {
       int best = 0;
       for (int k = 1; k < classes; ++k)
         if (p[k] > p[best]) best = k;

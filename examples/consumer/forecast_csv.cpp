@@ -6,9 +6,8 @@
 // format); every `every`-th row is kept (the CMU/H3.6M files want 2) and the last
 // seed_length kept rows are the seed. Prints the model, the recognized action and the
 // forecast's movement on stderr, the forecast (horizon rows) as CSV on stdout.
-#include <convmotion/convmotion.hpp>
-
 #include <cmath>
+#include <convmotion/convmotion.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>

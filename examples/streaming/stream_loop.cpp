@@ -16,11 +16,10 @@
 // err_*: mean absolute raw error of the forecast made `frames` ticks ago against the frames
 // that have since arrived; err_mean over all its frames, err_final of its last (400 ms) frame.
 // A summary (latency percentiles, mean errors) follows on the last lines.
-#include <convmotion/convmotion.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <convmotion/convmotion.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -171,9 +170,8 @@ void run(const Options& o) {
     return v.empty() ? 0.0 : s / static_cast<double>(v.size());
   };
   std::printf("# %zu forecasting ticks: latency_ms p50 %.3f p90 %.3f p99 %.3f max %.3f (budget %d)\n",
-              latency_ms.size(), percentile(latency_ms, 0.5), percentile(latency_ms, 0.9),
-              percentile(latency_ms, 0.99), latency_ms.empty() ? 0.0 : *std::max_element(latency_ms.begin(), latency_ms.end()),
-              cfg.frame_ms);
+              latency_ms.size(), percentile(latency_ms, 0.5), percentile(latency_ms, 0.9), percentile(latency_ms, 0.99),
+              latency_ms.empty() ? 0.0 : *std::max_element(latency_ms.begin(), latency_ms.end()), cfg.frame_ms);
   std::printf("# %zu scored forecasts: mean abs raw error %.4f over %d ms, %.4f at %d ms\n", err_mean.size(),
               mean(err_mean), horizon * cfg.frame_ms, mean(err_final), horizon * cfg.frame_ms);
 }

@@ -52,10 +52,11 @@ extern "C" {
 #define CONVMOTION_OK 0
 #define CONVMOTION_ERROR_ARGUMENT 1  /* NULL pointer, count out of range or buffer of the wrong length */
 #define CONVMOTION_ERROR_NOT_READY 2 /* stream forecast before seed_length frames were pushed */
-#define CONVMOTION_ERROR_FAILED 3    /* the engine refused: unreadable or invalid model file, non-finite
-                                        input, classes asked of a model without classes, ... */
-#define CONVMOTION_ERROR_MEMORY 4    /* out of memory */
-#define CONVMOTION_ERROR_INTERNAL 5  /* an unexpected exception inside the library (a bug: please report) */
+#define CONVMOTION_ERROR_FAILED                                                                         \
+  3                                 /* the engine refused: unreadable or invalid model file, non-finite \
+                                       input, classes asked of a model without classes, ... */
+#define CONVMOTION_ERROR_MEMORY 4   /* out of memory */
+#define CONVMOTION_ERROR_INTERNAL 5 /* an unexpected exception inside the library (a bug: please report) */
 
 typedef struct convmotion_model convmotion_model;
 typedef struct convmotion_forecaster convmotion_forecaster;
@@ -105,8 +106,7 @@ CONVMOTION_API void convmotion_forecaster_free(convmotion_forecaster* forecaster
  * out: batch x horizon x raw_dim floats (out_len must equal that). batch, horizon >= 1.
  * Batches larger than max_batch run in chunks; sequence i gets exactly its lone result. */
 CONVMOTION_API int convmotion_forecaster_forecast(convmotion_forecaster* forecaster, const float* seeds,
-                                                  size_t seeds_len, int batch, int horizon, float* out,
-                                                  size_t out_len);
+                                                  size_t seeds_len, int batch, int horizon, float* out, size_t out_len);
 
 /* Class probabilities (softmax of the long-term encoder's logits) of each seed:
  * probabilities is batch x num_classes floats. CONVMOTION_ERROR_FAILED for a model without

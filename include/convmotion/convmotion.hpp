@@ -37,18 +37,18 @@ enum class Padding { kValid, kSame };  // `same` follows TensorFlow (extra zeros
 
 // The `config` object of a format-v1 file (SPEC section 2), checked against the tensors.
 struct Config {
-  int raw_dim = 0;      // numbers per raw pose vector (117 CMU, 99 H3.6M)
-  int input_dim = 0;    // D: normalized dims the network sees (len of norm.dims_to_use)
-  int seed_length = 0;  // frames a forecast needs (50)
-  int long_frames = 0;  // first frames of the seed seen by the long-term encoder (49)
-  int window = 0;       // frames seen by the short-term encoder (20)
-  std::vector<int> channels;  // output channels of the three convolutions (64, 128, 128)
+  int raw_dim = 0;                 // numbers per raw pose vector (117 CMU, 99 H3.6M)
+  int input_dim = 0;               // D: normalized dims the network sees (len of norm.dims_to_use)
+  int seed_length = 0;             // frames a forecast needs (50)
+  int long_frames = 0;             // first frames of the seed seen by the long-term encoder (49)
+  int window = 0;                  // frames seen by the short-term encoder (20)
+  std::vector<int> channels;       // output channels of the three convolutions (64, 128, 128)
   int kernel_t = 0, kernel_d = 0;  // convolution kernel (2 x 7)
   int stride_t = 0, stride_d = 0;  // convolution stride (2 x 2)
   Padding padding = Padding::kValid;
-  float leaky_slope = 0.f;  // 0.2
-  int hidden = 0;           // z_long / z_short size (512)
-  int decoder_hidden = 0;   // decoder fc1 width (512)
+  float leaky_slope = 0.f;           // 0.2
+  int hidden = 0;                    // z_long / z_short size (512)
+  int decoder_hidden = 0;            // decoder fc1 width (512)
   std::vector<std::string> classes;  // action names of the class logits, may be empty
   int frame_ms = 0;                  // milliseconds between frames (40)
   std::string dataset;               // "cmu", "h36m" or free text

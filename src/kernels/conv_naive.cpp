@@ -14,8 +14,7 @@ void conv2d_naive(const ConvShape& s, const float* in, const float* torch_weight
               const int w = ow * s.stride_w - s.pad_w + kw;
               if (t < 0 || t >= s.in_t || w < 0 || w >= s.in_w) continue;
               const float x = in[(static_cast<size_t>(t) * s.in_w + w) * s.in_c + i];
-              const float k =
-                  torch_weight[((static_cast<size_t>(o) * s.in_c + i) * s.kernel_t + kt) * s.kernel_w + kw];
+              const float k = torch_weight[((static_cast<size_t>(o) * s.in_c + i) * s.kernel_t + kt) * s.kernel_w + kw];
               acc += static_cast<double>(x) * k;
             }
         out[(static_cast<size_t>(ot) * s.out_w + ow) * s.out_c + o] = static_cast<float>(acc);

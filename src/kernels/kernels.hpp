@@ -15,7 +15,7 @@ struct ConvShape {
   int pad_t = 0, pad_w = 0;  // zeros before the first row / column (more may follow the last)
 
   int patch() const { return kernel_t * kernel_w * in_c; }  // K of the GEMM
-  int positions() const { return out_t * out_w; }          // M of the GEMM, per sequence
+  int positions() const { return out_t * out_w; }           // M of the GEMM, per sequence
 };
 
 // Output size and leading padding along one axis. `same` is TensorFlow's: out = ceil(in/s),
