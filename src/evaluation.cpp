@@ -382,7 +382,13 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
     if (o.protocol == Protocol::kCmu) {
       ar.starts = cmu_window_starts(seqs[0].frames, window_len, W);
       std::fill(source.begin(), source.end(), &seqs[0]);
+      ar.possible_starts = seqs[0].frames - window_len;  // randint(0, n - 75): n - 75 values
+      ar.repeats_forced = W > ar.possible_starts;
     } else {
+      // Draws alternate, sub-action 1 first: (W + 1) / 2 and W / 2 of them.
+      const int64_t range1 = seqs[0].frames - kH36mMargin - kH36mLow, range2 = seqs[1].frames - kH36mMargin - kH36mLow;
+      ar.possible_starts = range1 + range2;
+      ar.repeats_forced = (W + 1) / 2 > range1 || W / 2 > range2;
       for (const H36mWindow& hw : h36m_windows(seqs[0].frames, seqs[1].frames, W)) {
         source[ar.starts.size()] = &seqs[static_cast<size_t>(hw.subaction - 1)];
         ar.starts.push_back(hw.first_frame);
@@ -567,10 +573,11 @@ std::string format_table(const Report& rep, bool per_window) {
       out << "note: " << rep.windows
           << " windows per action make the per-action figures noisy; --windows 64 shows the spread\n";
     for (const ActionResult& a : rep.actions)
-      if (a.present && distinct_windows(a) < rep.windows)
-        out << "note: " << a.action << "'s " << rep.windows << " windows have " << distinct_windows(a)
-            << (distinct_windows(a) == 1 ? " distinct start" : " distinct starts")
-            << " (a short test file: the draws repeat, and each draw counts in the mean, as in the protocol)\n";
+      if (m == 0 && a.present && a.repeats_forced)
+        out << "note: " << a.action << ": its test file" << (a.subactions.empty() ? " allows" : "s allow") << " only "
+            << a.possible_starts << " window start" << (a.possible_starts == 1 ? "" : "s") << " for the " << rep.windows
+            << " windows drawn, so draws repeat (" << distinct_windows(a)
+            << " distinct); each counts in the mean, as in the protocol\n";
     if (m + 1 < rep.metrics.size()) out << "\n";
   }
   return out.str();
@@ -619,6 +626,7 @@ std::string format_json(const Report& rep, bool per_window) {
       }
     ja["starts"] = a.starts;
     ja["distinct_windows"] = distinct_windows(a);
+    ja["possible_starts"] = a.possible_starts;
     if (!a.subactions.empty()) ja["subactions"] = a.subactions;
     actions[a.action] = ja;
   }

@@ -120,6 +120,8 @@ struct ActionResult {
   std::vector<std::string> files;
   std::vector<int64_t> starts;  // first frame of each window (after every second row)
   std::vector<int> subactions;  // H3.6M: sub-action of each window; empty for CMU
+  int64_t possible_starts = 0;  // how many different windows the protocol can draw here
+  bool repeats_forced = false;  // fewer of them than windows drawn: some draws must repeat
   // errors[metric][predictor]
   std::vector<std::vector<ErrorTable>> errors;
 };

@@ -419,6 +419,23 @@ TEST(H36mEvaluation, SyntheticDatasetGivesTheExpectedWindowsAndZeroVelocityError
 
 // With per_window, each window's own zero-velocity errors are the analytic ones of its start,
 // and the table names each window's sub-action and start.
+// Chance repeats among many windows are not flagged; a file too short for the windows drawn
+// is. Eating: 180 and 190 frames leave randint(16, 30) and randint(16, 40), 14 + 24 starts,
+// for 16 draws from each sub-action; walking's 34 + 64 are enough.
+TEST(H36mEvaluation, NoteNamesOnlyActionsWhoseFilesAllowFewerStartsThanWindows) {
+  H36mFixture fx;
+  const ev::Report rep = run_eval(fx.model, fx.data(), 32, ev::Protocol::kH36m);
+  const std::string table = ev::format_table(rep, false);
+  EXPECT_NE(table.find("note: eating: its test files allow only 38 window starts for the 32 windows drawn"),
+            std::string::npos)
+      << table;
+  EXPECT_EQ(table.find("note: walking"), std::string::npos) << table;
+  const json j = json::parse(ev::format_json(rep, false));
+  EXPECT_EQ(j["actions"]["eating"]["possible_starts"], 38);
+  EXPECT_EQ(j["actions"]["walking"]["possible_starts"], 98);
+  EXPECT_LT(j["actions"]["eating"]["distinct_windows"].get<int>(), 32);
+}
+
 TEST(H36mEvaluation, PerWindowEntriesAreEachWindowsOwnErrors) {
   H36mFixture fx;
   const ev::Report rep = run_eval(fx.model, fx.data(), 8, ev::Protocol::kH36m);
@@ -571,8 +588,11 @@ TEST(EvalCli, TablePrintsEveryActionWithAbsentOnesNamed) {
       << r.out;
   EXPECT_NE(r.out.find("directing_traffic     absent"), std::string::npos);
   // running's 82 frames leave randint(0, 7): starts 2 6 4 3 1 3 1 4, of which 5 differ
-  EXPECT_NE(r.out.find("note: running's 8 windows have 5 distinct starts"), std::string::npos) << r.out;
-  EXPECT_EQ(r.out.find("note: basketball's"), std::string::npos) << r.out;
+  const std::string running_note =
+      "note: running: its test file allows only 7 window starts for the 8 windows drawn, so draws repeat (5 distinct)";
+  EXPECT_NE(r.out.find(running_note), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(running_note), r.out.rfind(running_note)) << "once, not once per metric";
+  EXPECT_EQ(r.out.find("note: basketball"), std::string::npos) << r.out;
   // the Python reference's walking model cell at 80 ms, to the table's 3 decimals
   const json want = json::parse(t::read_text(kFixtures + "/eval/cmu_small.eval.json"));
   char cell[16];
@@ -593,6 +613,7 @@ TEST(EvalCli, JsonWithOnlySomeActionsMarksTheRestAbsentAndAverage5Null) {
   const json j = json::parse(r.out);
   EXPECT_EQ(j["actions"]["walking"]["starts"], (json{0, 0, 0, 0, 0, 0, 0, 0}));  // randint(0, 1)
   EXPECT_EQ(j["actions"]["walking"]["distinct_windows"], 1);
+  EXPECT_EQ(j["actions"]["walking"]["possible_starts"], 1);
   EXPECT_EQ(j["actions"]["running"], "absent");
   EXPECT_EQ(j["average"]["actions"], (json{"walking"}));
   EXPECT_TRUE(j["average_5"].is_null());
