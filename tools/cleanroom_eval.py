@@ -2,11 +2,13 @@
 """A second, clean-room implementation of the CMU evaluation protocol (SPEC section 4).
 
 Written from SPEC sections 3 and 4 alone, by a session that had not read `tools/eval.py`,
-`tools/data.py` or `src/evaluation.cpp`, so that a misreading shared by those two cannot
-hide here. It needs only numpy and the built CLI: forecasts come from `motionpred predict`
-(raw frames in, raw frames out), the window draws from numpy's RandomState, the error from
-the SPEC's Rodrigues and Euler formulas. It then runs `motionpred eval --json --per-window`
-and compares every cell (model and zero-velocity, each action, both averages, each window).
+`tools/data.py` or `src/evaluation.cpp`, so that a misreading of the protocol shared by
+those two cannot hide here. It needs only numpy and the built CLI: the window draws come
+from numpy's RandomState, the error from the SPEC's Rodrigues and Euler formulas. The
+forecasts come from `motionpred predict` (raw frames in, raw frames out): this checks the
+protocol, not the network, which the parity tests check against the PyTorch reference. It
+then runs `motionpred eval --json --per-window` and compares every cell (model and
+zero-velocity, each action, both averages, each window).
 
     tools/.venv/bin/python tools/cleanroom_eval.py --model weights/cmu.safetensors \
         --data ../shared/data/cmu_mocap --motionpred build/motionpred
@@ -57,7 +59,7 @@ def expmap_to_euler(r):
     E = np.zeros_like(r)
     r02 = R[:, 0, 2]
     regular = (r02 != 1) & (r02 != -1)
-    E2 = -np.arcsin(r02[regular])  # no clipping: a NaN would show
+    E2 = -np.arcsin(r02[regular])  # no clipping, as in the SPEC (a NaN fails the comparison)
     c = np.cos(E2)
     E[regular, 0] = np.arctan2(R[regular, 1, 2] / c, R[regular, 2, 2] / c)
     E[regular, 1] = E2
@@ -81,6 +83,20 @@ def frame_errors(pred_raw, window_raw):
     gt = to_euler(window_raw)
     keep = np.std(gt, axis=0) > 1e-4
     return np.sqrt(np.sum((to_euler(pred_raw)[:, keep] - gt[50:, keep]) ** 2, axis=1))
+
+
+def parse_rows(path, rows):
+    """The kept rows (every second line) as floats; a bad row is a one-line error naming it."""
+    out = []
+    for i, row in enumerate(rows):
+        try:
+            values = [float(v) for v in row.split(",")]
+        except ValueError:
+            values = []
+        if not values or not np.all(np.isfinite(values)) or (out and len(values) != len(out[0])):
+            raise SystemExit(f"cleanroom_eval.py: {path}:{2 * i + 1}: not a row of finite numbers like the first")
+        out.append(values)
+    return np.array(out)
 
 
 def window_starts(n, count):
@@ -114,7 +130,7 @@ def main(argv=None):
             continue
         present.append(act)
         with open(path) as f:
-            lines[act] = [s.rstrip("\r\n") for s in f if s.strip()][::2]
+            lines[act] = [s.rstrip("\r\n") for s in f][::2]  # a blank line fails the parse below, as in motionpred
         starts[act] = window_starts(len(lines[act]), a.windows)
 
     with tempfile.TemporaryDirectory() as work:
@@ -127,11 +143,13 @@ def main(argv=None):
                 seeds.append(p)
         out_dir = os.path.join(work, "out")
         os.mkdir(out_dir)
-        subprocess.run([a.motionpred, "predict", "-m", a.model, "-i", *seeds, "-o", out_dir, "-H", "25", "-q"],
+        # one input writes to a file, several into a folder (motionpred predict --help)
+        target = out_dir if len(seeds) > 1 else os.path.join(out_dir, os.path.basename(seeds[0])[:-4] + ".forecast.csv")
+        subprocess.run([a.motionpred, "predict", "-m", a.model, "-i", *seeds, "-o", target, "-H", "25", "-q"],
                        check=True)
         mine = {}
         for act in present:
-            raw = np.array([[float(v) for v in s.split(",")] for s in lines[act]])
+            raw = parse_rows(os.path.join(a.data, "test", act, act + "_1.txt"), lines[act])
             model, zero = [], []
             for w, s0 in enumerate(starts[act]):
                 gt = round_trip(raw[s0:s0 + 75])
@@ -147,29 +165,43 @@ def main(argv=None):
     def check(where, got, want):
         nonlocal worst, cells
         for ms, i in zip(MS, IDX):
-            d = abs(got[str(ms)] - want[i])
-            worst, cells = max(worst, d), cells + 1
-            if d > a.tol:
-                bad.append(f"{where} at {ms} ms: motionpred {got[str(ms)]:.6f}, clean-room {want[i]:.6f}")
+            value = got.get(str(ms)) if isinstance(got, dict) else None
+            d = abs(value - want[i]) if isinstance(value, (int, float)) else float("nan")
+            cells += 1
+            if not d <= a.tol:  # NaN on either side fails too
+                bad.append(f"{where} at {ms} ms: motionpred {value}, clean-room {want[i]}")
+            elif d > worst:
+                worst = d
 
     for act in ACTIONS:
         entry = cli["actions"].get(act)
         if act not in present:
             if entry != "absent":
-                bad.append(f"{act}: no test file, but motionpred reports {entry!r}")
+                bad.append(f"{act}: no test file, but motionpred reports {entry!r}"[:200])
             continue
-        if entry["starts"] != starts[act]:
-            bad.append(f"{act}: starts {entry['starts']} against {starts[act]}")
+        if not isinstance(entry, dict):
+            bad.append(f"{act}: motionpred reports {entry!r}, but {a.data} has its test file")
+            continue
+        if entry.get("starts") != starts[act]:
+            bad.append(f"{act}: starts {entry.get('starts')} against {starts[act]}")
             continue
         for key in ("model", "zero_velocity"):
-            check(f"{act} {key}", entry[key], mine[act][key].mean(axis=0))
-            for w, per in enumerate(entry[key + "_per_window"]):
+            check(f"{act} {key}", entry.get(key), mine[act][key].mean(axis=0))
+            windows = entry.get(key + "_per_window", [])
+            if len(windows) != a.windows:
+                bad.append(f"{act} {key}: {len(windows)} per-window entries for {a.windows} windows")
+            for w, per in enumerate(windows[:a.windows]):
                 check(f"{act} {key} window {w}", per, mine[act][key][w])
     for name, group in (("average", present), ("average_5", FIVE)):
         if not all(g in present for g in group):
+            if cli.get(name) is not None:
+                bad.append(f"{name}: one of its actions is absent, but motionpred reports it")
+            continue
+        if not isinstance(cli.get(name), dict):
+            bad.append(f"{name}: all its actions are present, but motionpred reports {cli.get(name)!r}")
             continue
         for key in ("model", "zero_velocity"):
-            check(f"{name} {key}", cli[name][key], np.mean([mine[g][key].mean(axis=0) for g in group], axis=0))
+            check(f"{name} {key}", cli[name].get(key), np.mean([mine[g][key].mean(axis=0) for g in group], axis=0))
 
     five = [g for g in FIVE if g in present]
     if five:

@@ -45,3 +45,34 @@ def test_a_different_window_draw_is_reported(monkeypatch, capsys):
     monkeypatch.setattr(C, "window_starts", lambda n, count: [1] * count)
     assert C.main(["--model", SMALL, "--data", DATA, "--motionpred", MOTIONPRED]) == 1
     assert "DIFFERS: basketball: starts" in capsys.readouterr().out
+
+
+@needs_cli
+def test_an_error_off_by_more_than_the_tolerance_is_reported(monkeypatch, capsys):
+    real = C.frame_errors
+    monkeypatch.setattr(C, "frame_errors", lambda pred, window: real(pred, window) + 1e-3)
+    assert C.main(["--model", SMALL, "--data", DATA, "--motionpred", MOTIONPRED]) == 1
+    assert "DIFFERS: basketball model at 80 ms" in capsys.readouterr().out
+
+
+@needs_cli
+def test_a_nan_is_a_difference_not_an_agreement(monkeypatch, capsys):
+    monkeypatch.setattr(C, "frame_errors", lambda pred, window: np.full(25, np.nan))
+    assert C.main(["--model", SMALL, "--data", DATA, "--motionpred", MOTIONPRED]) == 1
+    assert "clean-room nan" in capsys.readouterr().out
+
+
+@needs_cli
+def test_one_action_and_one_window_runs_and_agrees(tmp_path, capsys):
+    (tmp_path / "test" / "walking").mkdir(parents=True)
+    (tmp_path / "test" / "walking" / "walking_1.txt").symlink_to(os.path.join(DATA, "test", "walking", "walking_1.txt"))
+    argv = ["--model", SMALL, "--data", str(tmp_path), "--motionpred", MOTIONPRED, "--windows", "1"]
+    assert C.main(argv) == 0
+    assert "1 windows each" in capsys.readouterr().out
+
+
+def test_a_row_that_is_not_numbers_is_a_one_line_error():
+    with pytest.raises(SystemExit, match=r"f.txt:3: not a row of finite numbers"):
+        C.parse_rows("f.txt", ["1,2,3", "1,,3"])
+    with pytest.raises(SystemExit, match=r"f.txt:3: not a row"):
+        C.parse_rows("f.txt", ["1,2,3", "1,2"])
