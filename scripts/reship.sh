@@ -16,10 +16,6 @@
 # ../shared/data/cmu_mocap). Nothing is committed; the script ends by listing the
 # hand-written docs that still quote the previous model.
 set -euo pipefail
-cd "$(dirname "$0")/.."
-py=tools/.venv/bin/python
-mp=build/motionpred
-data=${CONVMOTION_DATA:-../shared/data/cmu_mocap}
 
 replace=0
 if [ "${1:-}" = --new-lineage ]; then replace=1; shift; fi
@@ -27,20 +23,37 @@ if [ $# -lt 2 ]; then
   sed -n '2,17p' "$0" >&2
   exit 2
 fi
-ckpt=$1; shift
-for f in "$ckpt" "$@" "$py" "$mp"; do
-  [ -e "$f" ] || { echo "reship.sh: $f: not found" >&2; exit 1; }
+# Paths as the caller gave them, before moving to the repository root.
+for f in "$@"; do
+  [ -f "$f" ] || { echo "reship.sh: $f: not found" >&2; exit 1; }
+done
+ckpt=$(realpath -- "$1"); shift
+stages=()
+for f in "$@"; do stages+=("$(realpath -- "$f")"); done
+data=$(realpath -m -- "${CONVMOTION_DATA:-$(dirname "$0")/../../shared/data/cmu_mocap}")
+cd "$(dirname "$0")/.."
+py=tools/.venv/bin/python
+mp=build/motionpred
+for f in "$py" "$mp"; do
+  [ -x "$f" ] || { echo "reship.sh: $f: not found (see README.md and tools/README.md)" >&2; exit 1; }
 done
 
 old_sha=$(sha256sum weights/cmu.safetensors | cut -c1-16)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# Everything is written beside the repo first, so a failure leaves the shipped files as they were.
+# Everything is written beside the repository first: a failure before the renames at the end
+# leaves the shipped files as they were.
 $py tools/export.py --checkpoint "$ckpt" --output "$tmp/cmu.safetensors"
-$py - "$replace" "$tmp/provenance.json" "$@" <<'PY'
+$py - "$replace" "$tmp/provenance.json" "${stages[@]}" <<'PY'
 import json, sys
-replace, out, stages = sys.argv[1] == "1", sys.argv[2], [json.load(open(p)) for p in sys.argv[3:]]
+replace, out, paths = sys.argv[1] == "1", sys.argv[2], sys.argv[3:]
+stages = [json.load(open(p)) for p in paths]
+for p, st in zip(paths, stages):  # what tools/model_card.py reads of a stage
+    missing = [k for k in ("title", "command", "iters", "steps", "exported_step", "elapsed_h", "val_history")
+               if k not in st]
+    if missing:
+        sys.exit(f"reship.sh: {p}: not a stage of tools/model_card.py (no {', '.join(missing)})")
 d = json.load(open("weights/provenance.json"))
 d["stages"] = stages if replace else d["stages"] + stages
 with open(out, "w") as f:
@@ -51,18 +64,40 @@ $mp eval -m "$tmp/cmu.safetensors" -d "$data" --json > "$tmp/eval8.json"
 $mp eval -m "$tmp/cmu.safetensors" -d "$data" --windows 64 --json > "$tmp/eval64.json"
 $py tools/eval_fixture.py eval --model "$tmp/cmu.safetensors" --data "$data" --out "$tmp/cmu.eval.json"
 $py tools/cleanroom_eval.py --model "$tmp/cmu.safetensors" --data "$data" --motionpred "$mp"
+# The C++ and Python evaluations agree (what tests/test_eval.cpp will check of the shipped pair).
+$py - "$tmp/eval8.json" "$tmp/cmu.eval.json" <<'PY'
+import json, sys
+cpp, ref = (json.load(open(p)) for p in sys.argv[1:])
+worst = 0.0
+for name, entry in ref["actions"].items():
+    if entry == "absent":
+        continue
+    for key in ("model", "zero_velocity"):
+        for ms, v in entry[key].items():
+            d = abs(cpp["actions"][name][key][ms] - v)
+            if not d <= 1e-4:
+                sys.exit(f"reship.sh: {name} {key} at {ms} ms: C++ {cpp['actions'][name][key][ms]}, Python {v}")
+            worst = max(worst, d)
+print(f"C++ and Python evaluations agree to {worst:.2g}")
+PY
 
 # The evaluations name the file they read: the shipped path, not the temporary one.
 for f in eval8 eval64 cmu.eval; do sed -i "s#$tmp/cmu.safetensors#weights/cmu.safetensors#g" "$tmp/$f.json"; done
-cp "$tmp/cmu.safetensors" weights/cmu.safetensors
-cp "$tmp/provenance.json" weights/provenance.json
-cp "$tmp/cmu.eval.json" weights/cmu.eval.json
-$py tools/model_card.py --weights weights/cmu.safetensors --eval "$tmp/eval8.json" --eval64 "$tmp/eval64.json" \
-  --provenance weights/provenance.json
-$mp render -m weights/cmu.safetensors -i data/samples/walking_1.txt --every 2 --start 100 --continuation \
-  -o docs/images/quickstart-walking.png
+# The card reads the weights only for their sha256 and size; the picture's title, only the file name.
+$py tools/model_card.py --weights "$tmp/cmu.safetensors" --eval "$tmp/eval8.json" --eval64 "$tmp/eval64.json" \
+  --provenance "$tmp/provenance.json" --out "$tmp/README.md"
+$mp render -m "$tmp/cmu.safetensors" -i data/samples/walking_1.txt --every 2 --start 100 --continuation \
+  -o "$tmp/quickstart-walking.png"
+
+# Into place: first beside each target, then one rename each.
+targets=(weights/cmu.safetensors weights/provenance.json weights/cmu.eval.json weights/README.md
+  docs/images/quickstart-walking.png)
+sources=(cmu.safetensors provenance.json cmu.eval.json README.md quickstart-walking.png)
+for i in "${!targets[@]}"; do cp "$tmp/${sources[$i]}" "${targets[$i]}.new"; done
+for i in "${!targets[@]}"; do mv -f "${targets[$i]}.new" "${targets[$i]}"; done
 
 echo "reship.sh: shipped $(sha256sum weights/cmu.safetensors | cut -c1-16)… (was $old_sha…)"
 echo "reship.sh: hand-written files that quote the previous model (its sha256 or figures) need a look:"
-grep -rl -e "$old_sha" README.md docs/ weights/ tools/*.py tests/*.cpp 2>/dev/null | grep -v '^weights/README.md$' || true
+grep -rl -e "$old_sha" README.md docs/ weights/ tools/*.py tests/*.cpp 2>/dev/null |
+  grep -v -e '^weights/README.md$' -e '^weights/provenance.json$' || true
 echo "  and every figure of the shipped model in README.md, docs/TRAINING.md and docs/EVALUATION.md"
