@@ -152,13 +152,6 @@ def test_zero_velocity_identical_prediction_is_zero_error():
     assert err.shape == (2, 25) and np.all(err == 0)
 
 
-if __name__ == "__main__":
-    for k, f in list(globals().items()):
-        if k.startswith("test_") and callable(f):
-            f()
-            print("ok", k)
-
-
 def test_eval_fixture_refuses_a_data_folder_without_any_test_file(tmp_path):
     import pytest
     import eval_fixture
@@ -166,3 +159,10 @@ def test_eval_fixture_refuses_a_data_folder_without_any_test_file(tmp_path):
                          "tests", "fixtures", "eval", "cmu_small.safetensors")
     with pytest.raises(SystemExit, match="no test/<action>/<action>_1.txt for any CMU action"):
         eval_fixture.evaluate(small, str(tmp_path), 8)
+
+
+if __name__ == "__main__":
+    for k, f in list(globals().items()):
+        if k.startswith("test_") and callable(f) and f.__code__.co_argcount == 0:  # fixtures need pytest
+            f()
+            print("ok", k)
