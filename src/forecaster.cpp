@@ -90,28 +90,27 @@ void Forecaster::Scratch::run(int n) {
 Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int threads) : model_(std::move(model)) {
   if (!model_) throw Error("Forecaster: model is null");
   if (max_batch < 1) throw Error("Forecaster: max_batch must be >= 1, got " + std::to_string(max_batch));
-  if (threads < 0)
-    throw Error("Forecaster: threads must be >= 0 (0: one per hardware thread), got " + std::to_string(threads));
+  if (threads < 0 || threads > kMaxThreads)
+    throw Error("Forecaster: threads must be in [0, " + std::to_string(kMaxThreads) +
+                "] (0: one per hardware thread), got " + std::to_string(threads));
   kernels::use_single_threaded_blas();
   const int threads_used = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
   const int lanes = lane_count(threads_used, max_batch);
   const int per_lane = std::min(kLaneChunk, (max_batch + lanes - 1) / lanes);
   // A lane holds scratch for at most kLaneChunk sequences, so only the lane count (threads)
-  // can make it large. Its scratch grows at most linearly with its sequences (the GEMM row
-  // tables are capped): extrapolate from 1 and 2 and bound the total before allocating,
-  // rather than failing deep inside with bad_alloc.
-  const double one = static_cast<double>(ForecastEngine(model_->impl(), 1).bytes());
-  const double each = static_cast<double>(ForecastEngine(model_->impl(), 2).bytes()) - one;
-  const double need = lanes * (one + (per_lane - 1) * each);
-  if (need > static_cast<double>(kMaxForecasterScratchBytes))
+  // can make it large: bound the total before allocating anything.
+  const int64_t need = lanes * ForecastEngine::bytes_for(model_->impl(), per_lane);
+  if (need > static_cast<int64_t>(kMaxForecasterScratchBytes))
     throw Error("Forecaster: " + std::to_string(lanes) + " worker lanes (max_batch " + std::to_string(max_batch) +
-                ", threads " + std::to_string(threads_used) + ") would need " +
-                std::to_string(static_cast<long long>(need / (1 << 20))) + " MiB of scratch, over the limit of " +
-                std::to_string(kMaxForecasterScratchBytes >> 30) + " GiB: use fewer threads");
+                ", threads " + std::to_string(threads_used) + ") would need " + std::to_string(need >> 20) +
+                " MiB of scratch, over the limit of " + std::to_string(kMaxForecasterScratchBytes >> 30) +
+                " GiB: use fewer threads");
   scratch_ = std::make_unique<Scratch>();
   Scratch& s = *scratch_;
   s.max_batch = max_batch;
-  s.threads = threads_used;
+  // A batch never runs on more threads than it has sequences (lanes), except at max_batch 1,
+  // where all of them share each GEMM.
+  s.threads = lanes == 1 ? threads_used : lanes;
   if (lanes == 1 && s.threads > 1) {
     // One sequence at a time: the threads share each GEMM's output columns instead.
     s.team = std::make_unique<WorkerPool>(s.threads);

@@ -155,6 +155,30 @@ EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, i
   for (auto& w : work_) w.reserve(work);
 }
 
+int64_t EncoderCache::bytes_for(const ConvEncoder& enc, int max_batch, int max_windows) {
+  // The constructor's sizes, in the same order.
+  const EncoderPlan plan = make_encoder_plan(enc);
+  const int64_t batch = max_batch, windows = max_windows;
+  int64_t floats = 0, zeros = 0, table_rows = 0;
+  int kernel_t = 1, widest = 1;
+  for (int l = 0; l < 3; ++l) {
+    const kernels::ConvShape& s = enc.conv[l];
+    const RowPadding pad = l < 2 ? row_padding(enc.conv[l + 1]) : RowPadding{};
+    const int64_t row_floats = int64_t{pad.before + s.out_w + pad.after} * s.out_c;
+    const int64_t persistent = int64_t{enc.frames} + 2 * int64_t{plan.period[l]} + windows + 1;
+    const int64_t ephemeral = int64_t{plan.max_offset[l]} - plan.min_offset[l] + 1 + windows + 1;
+    floats += (persistent + ephemeral) * batch * row_floats + windows * plan.edge_rows[l] * batch * row_floats;
+    const RowPadding in_pad = row_padding(s);
+    zeros = std::max(zeros, int64_t{in_pad.before + s.in_w + in_pad.after} * s.in_c);
+    kernel_t = std::max(kernel_t, s.kernel_t);
+    widest = std::max(widest, s.out_w);
+    table_rows = std::max(table_rows, std::min<int64_t>(kGemmRowsPerCall, windows * s.out_t * batch * s.out_w));
+  }
+  table_rows = std::max<int64_t>(table_rows, widest);
+  const int64_t tables = table_rows * kernel_t + table_rows + windows * batch * enc.conv[2].out_t + windows * batch;
+  return (floats + zeros) * static_cast<int64_t>(sizeof(float)) + tables * static_cast<int64_t>(sizeof(float*));
+}
+
 void EncoderCache::forget_all() {
   for (int l = 0; l < 3; ++l) {
     std::fill(persistent_[l].key.begin(), persistent_[l].key.end(), -1);
@@ -332,6 +356,22 @@ ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPo
 size_t ForecastEngine::bytes() const {
   return frames_.bytes() + long_.bytes() + short_.bytes() +
          (z_long_.size() + z_short_.size() + decoder_base_.size() + decoder_h_.size() + x_hat_.size()) * sizeof(float);
+}
+
+int64_t ForecastEngine::bytes_for(const Model::Impl& model, int max_batch) {
+  // The constructor's sizes: frame store, the two caches, the decoder's vectors.
+  const Config& c = model.config;
+  const int64_t block = block_size(model), batch = max_batch;
+  const RowPadding pad = frame_padding(model);
+  const int64_t frames =
+      (int64_t{c.seed_length} + c.window + block + 1) * batch * (int64_t{pad.before} + c.input_dim + pad.after);
+  // z_long holds the long-term FC's outputs: hidden + the class logits.
+  const int64_t vectors = batch * (int64_t{c.hidden} + static_cast<int64_t>(c.classes.size())) +
+                          block * batch * c.hidden + batch * c.decoder_hidden + block * batch * c.decoder_hidden +
+                          block * batch * c.input_dim;
+  return (frames + vectors) * static_cast<int64_t>(sizeof(float)) +
+         EncoderCache::bytes_for(model.long_encoder, max_batch, 1) +
+         EncoderCache::bytes_for(model.short_encoder, max_batch, static_cast<int>(block));
 }
 
 void ForecastEngine::normalize(const float* raw, float* out) const {

@@ -84,6 +84,9 @@ class EncoderCache {
  public:
   // `team`, when given, splits each GEMM's output columns over its threads (batch 1).
   EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team = nullptr);
+  // What bytes() of such a cache returns, computed without building it (int64 arithmetic:
+  // Model::load's config limits keep every product far from overflowing).
+  static int64_t bytes_for(const ConvEncoder& enc, int max_batch, int max_windows);
   void forget_all();          // new, unrelated frames (a new seed)
   void forget_predictions();  // a new forecast over the same observed frames
   // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
@@ -154,6 +157,9 @@ class ForecastEngine {
   void forecast_stream(int horizon, float* raw_out);
 
   size_t bytes() const;
+  // What bytes() of an engine for max_batch sequences returns, computed without allocating:
+  // Model::load and the Forecaster constructor check it against their limits first.
+  static int64_t bytes_for(const Model::Impl& model, int max_batch);
   int block() const { return block_; }
   int max_batch() const { return max_batch_; }
   const Model::Impl& model() const { return m_; }

@@ -4,6 +4,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "incremental.hpp"
 #include "json_checked.hpp"
 #include "model_impl.hpp"
 #include "safetensors.hpp"
@@ -21,10 +22,11 @@ constexpr int kMaxKernel = 64;                  // kernel and stride extents
 constexpr int kMaxClasses = 1024;               // entries of config.classes
 constexpr size_t kMaxClassName = 256;           // bytes of one class name
 constexpr size_t kMaxConfigBytes = 256u << 10;  // the config JSON text (a real one is < 1 KiB)
-// Forecast scratch memory of one sequence (activations, im2col patches, windows), counted
-// from the config at load time. The CMU model counts 0.96 MiB (the engine's caches hold a few
-// times the count: 5.2 MiB at max_batch 1); a config far beyond this is refused here instead
-// of failing, or exhausting memory, when a Forecaster is built.
+// Forecast scratch memory of one sequence, counted from the config at load time twice: each
+// buffer of a plain forward pass (activations, im2col patches, windows; 0.96 MiB for the CMU
+// model), then all of the incremental engine's (ForecastEngine::bytes_for at max_batch 1:
+// 2.8 MB for the CMU model). A config far beyond this is refused here instead of failing, or
+// exhausting memory, when a Forecaster is built.
 constexpr int64_t kMaxScratchBytesPerSequence = int64_t{64} << 20;
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) { throw Error(path + ": " + what); }
@@ -132,10 +134,22 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
         std::any_of(n.begin(), n.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; }))
       fail(path, "config.classes entry \"" + printable(n) + "\" must be at most " + std::to_string(kMaxClassName) +
                      " bytes without control characters");
+    // A class is reported by its name: an empty or repeated one would name nothing.
+    if (n.empty()) fail(path, "config.classes[" + std::to_string(c.classes.size()) + "] is an empty name");
+    const auto same = std::find(c.classes.begin(), c.classes.end(), n);
+    if (same != c.classes.end())
+      fail(path, "config.classes[" + std::to_string(c.classes.size()) + "] \"" + printable(n) + "\" repeats classes[" +
+                     std::to_string(same - c.classes.begin()) + "]");
     c.classes.push_back(n);
   }
   c.frame_ms = require_int(path, j, "frame_ms", 1, 1 << 20);
   c.dataset = require_string(path, j, "dataset");
+  // Printed by motionpred info and quoted in eval's and render's one-line errors.
+  if (c.dataset.size() > kMaxClassName || std::any_of(c.dataset.begin(), c.dataset.end(), [](char ch) {
+        return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f;
+      }))
+    fail(path, "config.dataset \"" + printable(c.dataset) + "\" must be at most " + std::to_string(kMaxClassName) +
+                   " bytes without control characters");
 
   if (c.input_dim > c.raw_dim)
     fail(path, "config.input_dim = " + std::to_string(c.input_dim) +
@@ -434,6 +448,14 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
   check_scratch(path, cfg, impl->long_encoder, impl->short_encoder);
   load_encoder(f, cfg, "long", cfg.hidden + n_classes, &impl->long_encoder);
   load_encoder(f, cfg, "short", cfg.hidden, &impl->short_encoder);
+  // The incremental engine keeps each conv layer's rows in rings as long as the frames a
+  // window spans plus two periods (the product of the time strides so far), which the
+  // per-buffer sizes above do not bound: a few-KB file could otherwise ask for gigabytes.
+  const int64_t engine_bytes = ForecastEngine::bytes_for(*impl, 1);
+  if (engine_bytes > kMaxScratchBytesPerSequence)
+    fail(path, "config: forecasting one sequence would need " + std::to_string(engine_bytes >> 20) +
+                   " MiB of scratch (the incremental engine's conv row caches), over the limit of " +
+                   std::to_string(kMaxScratchBytesPerSequence >> 20) + " MiB");
   expect_tensor(f, "decoder.fc1.weight", "F32", {cfg.decoder_hidden, 2 * cfg.hidden});
   expect_tensor(f, "decoder.fc1.bias", "F32", {cfg.decoder_hidden});
   expect_tensor(f, "decoder.fc2.weight", "F32", {cfg.input_dim, cfg.decoder_hidden});

@@ -1,6 +1,8 @@
 #include "thread_pool.hpp"
 
 #include <algorithm>
+#include <string>
+#include <system_error>
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
@@ -30,10 +32,23 @@ int back_of(uint64_t w) { return static_cast<int>(w & 0xFFFF); }
 }  // namespace
 
 WorkerPool::WorkerPool(int threads) : shares_(std::make_unique<Share[]>(static_cast<size_t>(std::max(1, threads)))) {
-  for (int k = 1; k < threads; ++k) workers_.emplace_back([this, k] { loop(k); });
+  workers_.reserve(static_cast<size_t>(std::max(0, threads - 1)));
+  for (int k = 1; k < threads; ++k) {
+    try {
+      workers_.emplace_back([this, k] { loop(k); });
+    } catch (const std::system_error& e) {
+      // The workers already started wait on start_: stop and join them before the members
+      // they use are destroyed (the destructor does not run for a half-built object).
+      stop_workers();
+      throw Error("cannot start worker thread " + std::to_string(k) + " of " + std::to_string(threads - 1) + ": " +
+                  e.what());
+    }
+  }
 }
 
-WorkerPool::~WorkerPool() {
+WorkerPool::~WorkerPool() { stop_workers(); }
+
+void WorkerPool::stop_workers() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_.store(true);
@@ -41,6 +56,7 @@ WorkerPool::~WorkerPool() {
   }
   start_.notify_all();
   for (std::thread& t : workers_) t.join();
+  workers_.clear();
 }
 
 void WorkerPool::claim_parts(int slot, uint64_t generation) {

@@ -17,13 +17,15 @@
 #include <thread>
 #include <vector>
 
+#include "convmotion/convmotion.hpp"
 #include "kernels/packed_gemm.hpp"
 
 namespace convmotion {
 
 class WorkerPool {
  public:
-  explicit WorkerPool(int threads);  // threads - 1 workers; the caller is thread 0
+  // threads - 1 workers; the caller is thread 0. Throws Error when a thread cannot start.
+  explicit WorkerPool(int threads);
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
@@ -37,6 +39,7 @@ class WorkerPool {
 
  private:
   void loop(int slot);
+  void stop_workers();  // wakes every worker with stop_ set and joins it
 
   std::vector<std::thread> workers_;
   std::mutex mu_;

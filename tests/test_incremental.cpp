@@ -1,6 +1,7 @@
 // The incremental engine (row reuse, blocks of windows, streaming) against the plain
 // forward pass that encodes every window from scratch.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <atomic>
 #include <chrono>
@@ -120,6 +121,10 @@ TEST(Incremental, EqualsPlainPathForOtherGeometries) {
     for (auto it = c.patch.begin(); it != c.patch.end(); ++it) config[it.key()] = it.value();
     const auto model = load_json_model(config, dir);
     expect_engine_equals_reference(model, 3, c.max_horizon, c.what);
+    for (int max_batch : {1, 3, 8})  // what Model::load and Forecaster bound before allocating
+      EXPECT_EQ(ForecastEngine::bytes_for(model->impl(), max_batch),
+                static_cast<int64_t>(ForecastEngine(model->impl(), max_batch).bytes()))
+          << c.what << ", max_batch " << max_batch;
   }
 }
 
@@ -332,6 +337,33 @@ TEST(WorkerPool, RunsEveryPartOnceEvenRightAfterStarting) {
     }
   }
 }
+
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)  // they reserve address space
+// With the address space capped a little above what the process maps, thread stacks run out
+// after a few dozen workers: the constructor must join those and throw, not hang or abort.
+// Exit code 0: the pool threw the Error expected.
+[[noreturn]] void start_a_pool_in_a_capped_address_space() {
+  long pages = 0;
+  if (FILE* statm = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(statm, "%ld", &pages) != 1) pages = 0;
+    std::fclose(statm);
+  }
+  const rlim_t cap = static_cast<rlim_t>(pages) * 4096 + (rlim_t{256} << 20);
+  const rlimit limit{cap, cap};
+  if (pages == 0 || setrlimit(RLIMIT_AS, &limit) != 0) std::_Exit(4);
+  try {
+    WorkerPool pool(1000);
+    std::_Exit(2);  // 999 workers of 8 MiB stacks started in 256 MiB: the cap did not hold
+  } catch (const Error& e) {
+    std::_Exit(std::strncmp(e.what(), "cannot start worker thread ", 27) == 0 ? 0 : 3);
+  }
+}
+
+TEST(WorkerPoolDeathTest, AThreadThatCannotStartIsAnErrorNotAHang) {
+  ::testing::FLAGS_gtest_death_test_style = "threadsafe";  // re-executes: no fork of a threaded process
+  EXPECT_EXIT(start_a_pool_in_a_capped_address_space(), ::testing::ExitedWithCode(0), "");
+}
+#endif
 
 // A thread stuck in one part must not hold up the rest of its share: the other threads take
 // it over from the far end. Part 0 (the caller's first) waits for every other part, which

@@ -407,7 +407,8 @@ TEST_F(Loader, OverlappingTensors) {
 TEST_F(Loader, NamesWithControlCharactersStayOnOneLine) {
   Parts p = split(testing::serialize(valid()));
   p.header["evil\nname\x01"] = {{"dtype", "F32"}, {"shape", {1}}, {"data_offsets", {0, 8}}};
-  expect_rejected(write(join(p)), {"tensor 'evil\\x0aname\\x01': data_offsets span 8 bytes"});
+  // Refused for the name itself (motionpred info prints names), quoted escaped.
+  expect_rejected(write(join(p)), {"tensor 'evil\\x0aname\\x01': the name holds a control character"});
 }
 
 // ---- __metadata__ ----
@@ -543,6 +544,10 @@ TEST_F(Loader, ConfigValuesOutOfRange) {
       {"leaky_slope", 1e300, "config.leaky_slope must be a number in [0, 1], got 1e+300"},
       {"classes", {"ok", "line\nbreak"}, "config.classes entry \"line\\x0abreak\" must be at most 256 bytes"},
       {"classes", json::array({std::string(300, 'c')}), "must be at most 256 bytes without control characters"},
+      {"classes", {"walk", ""}, "config.classes[1] is an empty name"},
+      {"classes", {"walk", "run", "walk"}, "config.classes[2] \"walk\" repeats classes[0]"},
+      {"dataset", "cm\nu\x1b[31m", "config.dataset \"cm\\x0au\\x1b[31m\" must be at most 256 bytes without control"},
+      {"dataset", std::string("cmu\0x", 5), "config.dataset \"cmu\\x00x\" must be at most 256 bytes"},
   };
   for (const Case& k : cases) {
     json c = full;
@@ -702,6 +707,22 @@ TEST_F(Loader, ConfigWhoseScratchMemoryIsAbsurd) {
   expect_config_rejected(c, {"config: the raw seed of one sequence would take 33554432 floats"});
   c["raw_dim"] = c["input_dim"] = 4000;
   expect_config_rejected(c, {"config: forecast scratch memory of one sequence would take", "over the limit"});
+}
+
+// A file of a few KB whose time strides (64 per layer, kernel 1) make the incremental engine's
+// row rings 2 x 64^3 rows long: refused at load, not when a Forecaster would allocate them.
+TEST_F(Loader, ConfigWhoseIncrementalRowCachesAreAbsurd) {
+  json c = testing::small_config();
+  c["raw_dim"] = c["input_dim"] = 1;
+  c["kernel"] = {1, 1};
+  c["stride"] = {64, 1};
+  c["channels"] = {1, 1, 65536};
+  c["hidden"] = c["decoder_hidden"] = 1;
+  const std::string path = write(testing::random_model(c, 7));
+  expect_rejected(path, {"config: forecasting one sequence would need ",
+                         " MiB of scratch (the incremental engine's conv row caches), over the limit of 64 MiB"});
+  c["channels"] = {1, 1, 4};  // the same rings, 4 floats a row: 16 MiB in all, under the limit
+  EXPECT_NO_THROW(Model::load(write(testing::random_model(c, 7))));
 }
 
 // ---- the data ----

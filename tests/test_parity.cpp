@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "convmotion/convmotion.hpp"
+#include "incremental.hpp"
 #include "safetensors.hpp"
 #include "testing.hpp"
 
@@ -182,19 +183,47 @@ TEST(Forecaster, ScratchStopsGrowingPastAFewSequencesPerLane) {
 }
 
 TEST(Forecaster, BoundsItsScratchBeforeAllocating) {
-  const Fixture f = load_fixture("valid_d45");
-  // Only the number of lanes can ask for much: a million threads' worth is refused up front.
-  const std::string msg = error_of([&] { Forecaster(f.model, 1 << 30, 1 << 20); });
-  EXPECT_NE(msg.find("Forecaster: 1048576 worker lanes (max_batch 1073741824, threads 1048576) would need"),
+  // Rings of 2 x 64^3 conv rows (time strides of 64) of 4 floats: 16 MiB for one sequence,
+  // which Model::load accepts; 1024 lanes of 8 sequences would need 128 GiB.
+  testing::TempDir dir;
+  nlohmann::json c = testing::small_config();
+  c["raw_dim"] = c["input_dim"] = 1;
+  c["kernel"] = {1, 1};
+  c["stride"] = {64, 1};
+  c["channels"] = {1, 1, 4};
+  c["hidden"] = c["decoder_hidden"] = 1;
+  testing::write_bytes(dir.path("m.safetensors"), testing::serialize(testing::random_model(c, 7)));
+  const auto model = Model::load(dir.path("m.safetensors"));
+  const std::string msg = error_of([&] { Forecaster(model, 1 << 30, 1024); });
+  EXPECT_NE(msg.find("Forecaster: 1024 worker lanes (max_batch 1073741824, threads 1024) would need"),
             std::string::npos)
       << msg;
   EXPECT_NE(msg.find("over the limit of 16 GiB: use fewer threads"), std::string::npos) << msg;
-  // The bound extrapolates linearly from one and two sequences; the row tables have a cap,
-  // so what is really allocated stays at or below it.
-  const size_t one = Forecaster(f.model, 1, 1).scratch_bytes(), two = Forecaster(f.model, 2, 1).scratch_bytes();
-  const size_t eight = Forecaster(f.model, 8, 1).scratch_bytes();
-  EXPECT_LE(eight, one + 7 * (two - one));
-  EXPECT_GT(eight, two);
+}
+
+TEST(Forecaster, ItsScratchIsWhatTheBoundCounted) {
+  // The bound is computed from the config, not measured: it must equal what is allocated.
+  for (const char* name : {"valid_d45", "same_d24"}) {
+    const Fixture f = load_fixture(name);
+    for (int max_batch : {1, 2, 3, 8, 64})
+      for (int threads : {1, 2, 3}) {
+        const Forecaster forecaster(f.model, max_batch, threads);
+        const int lanes = std::min(threads, max_batch);
+        const int per_lane = std::min(8, (max_batch + lanes - 1) / lanes);
+        EXPECT_EQ(forecaster.scratch_bytes(),
+                  static_cast<size_t>(lanes * ForecastEngine::bytes_for(f.model->impl(), per_lane)))
+            << name << " max_batch " << max_batch << " threads " << threads;
+      }
+  }
+}
+
+TEST(Forecaster, RefusesMoreThanItsThreadLimitAndReportsTheThreadsItRuns) {
+  const Fixture f = load_fixture("valid_d45");
+  const std::string msg = error_of([&] { Forecaster(f.model, 4, Forecaster::kMaxThreads + 1); });
+  EXPECT_EQ(msg, "Forecaster: threads must be in [0, 1024] (0: one per hardware thread), got 1025");
+  EXPECT_EQ(Forecaster(f.model, 2, 8).threads(), 2);  // a batch of 2 runs on 2 lanes
+  EXPECT_EQ(Forecaster(f.model, 64, 3).threads(), 3);
+  EXPECT_EQ(Forecaster(f.model, 1, 3).threads(), 3);  // one sequence: 3 threads share each GEMM
 }
 
 }  // namespace

@@ -11,8 +11,8 @@
 //
 // Threading: a loaded Model is immutable; share one `std::shared_ptr<const Model>` between
 // any number of threads. A Forecaster owns mutable scratch memory: use one per thread.
-// Errors: every function reports failure by throwing convmotion::Error; the library never
-// prints and never exits.
+// Errors: every function reports failure by throwing convmotion::Error (std::bad_alloc
+// only when the system runs out of memory); the library never prints and never exits.
 #pragma once
 
 #include <cstddef>
@@ -94,6 +94,7 @@ class CONVMOTION_API Forecaster {
  public:
   // The constructor throws Error when its workers would need more scratch than this.
   static constexpr size_t kMaxForecasterScratchBytes = size_t{16} << 30;
+  static constexpr int kMaxThreads = 1024;  // the constructor throws Error above this
   explicit Forecaster(std::shared_ptr<const Model> model, int max_batch = 1, int threads = 0);
   ~Forecaster();
   Forecaster(Forecaster&&) noexcept;
@@ -112,6 +113,8 @@ class CONVMOTION_API Forecaster {
 
   const Model& model() const { return *model_; }
   int max_batch() const;
+  // Threads a forecast runs on, the caller's included: the `threads` asked for (or the
+  // hardware's), but at most max_batch unless max_batch is 1.
   int threads() const;
   size_t scratch_bytes() const;  // memory this object owns, for sizing budgets
   // Multiply-adds this object has executed so far, all threads together. With conv rows
