@@ -3,7 +3,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 
@@ -15,14 +17,60 @@ namespace {
 
 std::string errno_text() { return std::strerror(errno); }
 
-// Creates `path`.tmp-XXXXXX beside `path` holding `content`; returns its name.
-std::string write_temp(const std::string& path, const std::string& content) {
-  std::string tmpl = path + ".tmp-XXXXXX";
-  std::vector<char> name(tmpl.begin(), tmpl.end());
-  name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0) throw convmotion::Error(path + ": cannot create the output file: " + errno_text());
-  const std::string tmp(name.data());
+std::string folder_of(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+}
+
+// Where writing `path` lands, and how. A symbolic link is followed (the file it points to is
+// replaced, the link stays); an existing regular file keeps its permissions; a FIFO or a
+// device (/dev/null, /dev/stdout) is written in place, since replacing it by a regular file
+// would destroy it.
+struct Target {
+  std::string path;       // the file to create or replace
+  bool exists = false;    // a regular file is already there
+  bool in_place = false;  // not a regular file: open and write, no temporary file
+  mode_t mode = 0;        // of the existing regular file
+  dev_t dev = 0;
+  ino_t ino = 0;
+};
+
+Target resolve(const std::string& path) {
+  Target t;
+  t.path = path;
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno != ENOENT && errno != ENOTDIR)
+      throw convmotion::Error(path + ": cannot create the output file: " + errno_text());
+  } else {
+    if (S_ISLNK(st.st_mode)) {
+      if (::stat(path.c_str(), &st) != 0)
+        throw convmotion::Error(path + ": is a symbolic link to a missing file (" + errno_text() +
+                                "): give the file it should point to");
+      char real[PATH_MAX];
+      if (::realpath(path.c_str(), real) == nullptr)
+        throw convmotion::Error(path + ": cannot resolve the symbolic link: " + errno_text());
+      t.path = real;
+    }
+    if (S_ISDIR(st.st_mode)) throw convmotion::Error(path + ": is a directory (give a file name)");
+    t.exists = S_ISREG(st.st_mode);
+    t.in_place = !t.exists;
+    t.mode = st.st_mode & 07777;
+    t.dev = st.st_dev;
+    t.ino = st.st_ino;
+    // What a plain open for writing would refuse (a read-only file, for a user other than root).
+    if (::access(t.path.c_str(), W_OK) != 0)
+      throw convmotion::Error(path + ": cannot write the output file: " + errno_text());
+  }
+  const std::string folder = folder_of(t.path);
+  if (::stat(folder.c_str(), &st) != 0)
+    throw convmotion::Error(path + ": cannot create the output file: folder " + folder + ": " + errno_text());
+  if (!S_ISDIR(st.st_mode))
+    throw convmotion::Error(path + ": cannot create the output file: " + folder + " is not a folder");
+  return t;
+}
+
+void write_all(int fd, const std::string& content, const std::string& path, const std::string& cleanup) {
   size_t done = 0;
   while (done < content.size()) {
     const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
@@ -30,15 +78,31 @@ std::string write_temp(const std::string& path, const std::string& content) {
       if (errno == EINTR) continue;
       const std::string why = errno_text();
       ::close(fd);
-      ::unlink(tmp.c_str());
+      if (!cleanup.empty()) ::unlink(cleanup.c_str());
       throw convmotion::Error(path + ": write failed: " + why);
     }
     done += static_cast<size_t>(n);
   }
-  // Output files are meant to be read by others: rw-r--r-- less the umask, like a plain open.
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::fchmod(fd, 0666 & ~mask);
+}
+
+// Creates a hidden temporary file beside t.path holding `content`; returns its name. The
+// name does not grow with the output's (a 250-byte file name must still work).
+std::string write_temp(const std::string& path, const Target& t, const std::string& content) {
+  std::string tmpl = folder_of(t.path) + "/.motionpred-XXXXXX";
+  std::vector<char> name(tmpl.begin(), tmpl.end());
+  name.push_back('\0');
+  const int fd = ::mkstemp(name.data());
+  if (fd < 0) throw convmotion::Error(path + ": cannot create the output file: " + errno_text());
+  const std::string tmp(name.data());
+  write_all(fd, content, path, tmp);
+  // A replaced file keeps its permissions; a new one is rw-r--r-- less the umask, like a plain open.
+  mode_t mode = t.mode;
+  if (!t.exists) {
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    mode = 0666 & ~mask;
+  }
+  ::fchmod(fd, mode);
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     const std::string why = errno_text();
     ::unlink(tmp.c_str());
@@ -47,43 +111,57 @@ std::string write_temp(const std::string& path, const std::string& content) {
   return tmp;
 }
 
+void write_in_place(const std::string& path, const Target& t, const std::string& content) {
+  const int fd = ::open(t.path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) throw convmotion::Error(path + ": cannot write the output file: " + errno_text());
+  write_all(fd, content, path, "");
+  if (::close(fd) != 0) throw convmotion::Error(path + ": write failed: " + errno_text());
+}
+
 }  // namespace
 
-void check_output_location(const std::string& path) {
+void check_output_location(const std::string& path, const std::vector<std::string>& inputs) {
   if (path == "-") return;
-  const size_t slash = path.find_last_of('/');
-  const std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
-  struct stat st {};
-  if (::stat(folder.c_str(), &st) != 0)
-    throw convmotion::Error(path + ": cannot create the output file: folder " + folder + ": " + errno_text());
-  if (!S_ISDIR(st.st_mode))
-    throw convmotion::Error(path + ": cannot create the output file: " + folder + " is not a folder");
+  const Target t = resolve(path);
+  if (t.exists)
+    for (const std::string& in : inputs) {
+      struct stat st {};
+      if (::stat(in.c_str(), &st) == 0 && st.st_dev == t.dev && st.st_ino == t.ino)
+        throw convmotion::Error(path + ": is the input " + in + ", which the output would overwrite");
+    }
 }
 
 void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files) {
-  std::vector<std::string> temps;
+  // Every target is resolved before anything is written, and every regular file is written
+  // to a temporary file before any is renamed into place.
+  std::vector<Target> targets;
+  for (const auto& [path, content] : files) targets.push_back(path == "-" ? Target{} : resolve(path));
+  std::vector<std::string> temps(files.size());
   try {
-    for (const auto& [path, content] : files) {
-      if (path == "-") continue;
-      temps.push_back(write_temp(path, content));
-    }
+    for (size_t i = 0; i < files.size(); ++i)
+      if (files[i].first != "-" && !targets[i].in_place)
+        temps[i] = write_temp(files[i].first, targets[i], files[i].second);
   } catch (...) {
-    for (const std::string& t : temps) ::unlink(t.c_str());
+    for (const std::string& t : temps)
+      if (!t.empty()) ::unlink(t.c_str());
     throw;
   }
-  size_t i = 0;
-  for (const auto& [path, content] : files) {
-    if (path == "-") {
-      std::cout << content << std::flush;
-      if (!std::cout) throw convmotion::Error("stdout: write failed");
-      continue;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const auto& [path, content] = files[i];
+    try {
+      if (path == "-") {
+        std::cout << content << std::flush;
+        if (!std::cout) throw convmotion::Error("stdout: write failed");
+      } else if (targets[i].in_place) {
+        write_in_place(path, targets[i], content);
+      } else if (std::rename(temps[i].c_str(), targets[i].path.c_str()) != 0) {
+        throw convmotion::Error(path + ": cannot write the output file: " + errno_text());
+      }
+    } catch (...) {
+      for (size_t j = i; j < temps.size(); ++j)
+        if (!temps[j].empty()) ::unlink(temps[j].c_str());
+      throw;
     }
-    if (std::rename(temps[i].c_str(), path.c_str()) != 0) {
-      const std::string why = errno_text();
-      for (size_t j = i; j < temps.size(); ++j) ::unlink(temps[j].c_str());
-      throw convmotion::Error(path + ": cannot write the output file: " + why);
-    }
-    ++i;
   }
 }
 

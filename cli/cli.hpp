@@ -17,17 +17,20 @@ Run add_bench(CLI::App& app);
 Run add_eval(CLI::App& app);
 Run add_render(CLI::App& app);
 
-// Throws unless a file named `path` could be created: its folder exists and is a folder
-// ("-", stdout, always can). Called before any work, so that a mistyped output path fails at
-// once rather than after the forecast.
-void check_output_location(const std::string& path);
+// Throws unless `path` could be written: its folder exists and is a folder, it is not a
+// directory, not read-only, not a symbolic link to nothing, and not the same file as one of
+// `inputs` ("-", stdout, always can). Called before any work, so that a mistyped output path
+// fails at once rather than after the forecast.
+void check_output_location(const std::string& path, const std::vector<std::string>& inputs = {});
 
-// Writes `content` to `path` atomically (temporary file in the same folder, then rename):
-// on any error no file named `path` is created or changed. "-" writes to stdout.
+// Writes `content` to `path` atomically (a hidden temporary file in the same folder, then a
+// rename): on any error no file named `path` is created or changed. A symbolic link is
+// followed, a replaced file keeps its permissions, and a FIFO or device (not a regular file)
+// is written in place instead. "-" writes to stdout.
 void write_file_atomic(const std::string& path, const std::string& content);
 
-// Several outputs that must all appear or none: writes every temporary file first, then
-// renames them all.
+// Several outputs that must all appear or none: resolves every target, then writes every
+// temporary file, then renames them all.
 void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files);
 
 }  // namespace motionpred

@@ -36,7 +36,7 @@ void write_plot(const convmotion::eval::Report& report, const EvalOptions& o) {
 void run_eval(const EvalOptions& o) {
   if (!o.plot.empty()) {  // a bad name or folder fails before the work
     convmotion::render::figure_format(o.plot, false);
-    check_output_location(o.plot);
+    check_output_location(o.plot, {o.model});
   }
   const auto model = convmotion::Model::load(o.model);
   std::string protocol = o.protocol;

@@ -116,9 +116,11 @@ void run_predict(const PredictOptions& o) {
 
   // Where each forecast goes, decided (and checked) before any work is done.
   std::vector<std::string> outputs;
+  std::vector<std::string> read = o.inputs;  // no output may overwrite one of these
+  if (!o.truth.empty()) read.push_back(o.truth);
   if (batch == 1) {
     if (is_directory(o.output)) throw convmotion::Error(o.output + ": is a directory (give a file name or -)");
-    check_output_location(o.output);
+    check_output_location(o.output, read);
     outputs.push_back(o.output);
   } else {
     if (o.output == "-") throw convmotion::Error("--output -: several inputs need an output directory");
@@ -128,6 +130,7 @@ void run_predict(const PredictOptions& o) {
     for (const std::string& in : o.inputs) {
       const std::string out = o.output + "/" + stem(in) + ".forecast.csv";
       if (!seen.insert(out).second) throw convmotion::Error(in + ": another input also writes " + out);
+      check_output_location(out, read);
       outputs.push_back(out);
     }
   }

@@ -47,7 +47,7 @@ std::string frames_text(int n, int every) {
 void run_render(const RenderOptions& o) {
   using convmotion::render::FigureFormat;
   const FigureFormat format = convmotion::render::figure_format(o.output, true);  // before any work
-  check_output_location(o.output);
+  check_output_location(o.output, {o.model, o.input, o.truth});
   if (o.continuation && !o.truth.empty()) throw convmotion::Error("--truth and --continuation: give one of them");
 
   const auto model = convmotion::Model::load(o.model);

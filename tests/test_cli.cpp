@@ -406,6 +406,79 @@ TEST_F(CliBadInput, OutputDirectoryMissing) {
   EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"seed.csv"}));
 }
 
+// What a plain `> file` would do, without its half-written file: a link is followed, a
+// replaced file keeps its permissions, a FIFO is written into rather than replaced.
+TEST_F(CliBadInput, OutputThroughALinkAFifoOrAnExistingFileLandsWhereAShellRedirectWould) {
+  const std::string seed = dir_.path("seed.csv");
+  testing::write_text(seed, seed_text());
+  auto predict_to = [&](const std::string& out) {
+    return motionpred("predict -q -H 3 --model " + quote(f_.path) + " --input " + quote(seed) + " --output " +
+                      quote(out));
+  };
+  const std::string want = (predict_to(dir_.path("plain.csv")), testing::read_text(dir_.path("plain.csv")));
+  ASSERT_FALSE(want.empty());
+
+  testing::write_text(dir_.path("target.csv"), "old\n");
+  std::filesystem::create_symlink("target.csv", dir_.path("link.csv"));
+  ASSERT_EQ(predict_to(dir_.path("link.csv")).exit_code, 0);
+  EXPECT_TRUE(std::filesystem::is_symlink(dir_.path("link.csv")));
+  EXPECT_EQ(testing::read_text(dir_.path("target.csv")), want);
+
+  std::filesystem::permissions(dir_.path("plain.csv"),
+                               std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  ASSERT_EQ(predict_to(dir_.path("plain.csv")).exit_code, 0);
+  EXPECT_EQ(std::filesystem::status(dir_.path("plain.csv")).permissions() & std::filesystem::perms::all,
+            std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+
+  std::filesystem::create_symlink("missing.csv", dir_.path("dangling.csv"));
+  expect_one_line_error(predict_to(dir_.path("dangling.csv")),
+                        {dir_.path("dangling.csv") + ": is a symbolic link to a missing file"});
+
+  const std::string fifo = dir_.path("fifo");
+  ASSERT_EQ(testing::run_command("mkfifo " + quote(fifo)).exit_code, 0);
+  const CommandResult r =
+      testing::run_command("cat " + quote(fifo) + " > " + quote(dir_.path("from_fifo.csv")) + " & timeout -k 5 60 " +
+                           quote(testing::motionpred_path()) + " predict -q -H 3 --model " + quote(f_.path) +
+                           " --input " + quote(seed) + " --output " + quote(fifo) + "; s=$?; wait; exit $s");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+  EXPECT_EQ(testing::read_text(dir_.path("from_fifo.csv")), want);
+
+  // Names up to the system's 255 bytes work: the temporary file's name does not grow with them.
+  const std::string longest = dir_.path(std::string(251, 'a') + ".csv");
+  ASSERT_EQ(predict_to(longest).exit_code, 0);
+  EXPECT_EQ(testing::read_text(longest), want);
+  for (const std::string& name : dir_entries(dir_.dir())) EXPECT_EQ(name.find(".motionpred-"), std::string::npos);
+}
+
+TEST_F(CliBadInput, AnOutputThatIsAnInputIsRefusedBeforeAnyWork) {
+  const std::string seed = dir_.path("seed.csv");
+  testing::write_text(seed, seed_text());
+  expect_one_line_error(
+      motionpred("predict --model " + quote(f_.path) + " --input " + quote(seed) + " --output " + quote(seed)),
+      {seed + ": is the input " + seed + ", which the output would overwrite"});
+  EXPECT_EQ(testing::read_text(seed), seed_text());
+  // In a batch: b.forecast.csv's output is a.csv's forecast, and b.forecast.csv an input too.
+  testing::write_text(dir_.path("a.csv"), seed_text());
+  testing::write_text(dir_.path("a.forecast.csv"), seed_text());
+  expect_one_line_error(motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("a.csv")) +
+                                   " --input " + quote(dir_.path("a.forecast.csv")) + " --output " + quote(dir_.dir())),
+                        {dir_.path("a.forecast.csv") + ": is the input " + dir_.path("a.forecast.csv")});
+  EXPECT_EQ(testing::read_text(dir_.path("a.forecast.csv")), seed_text());
+}
+
+// Every output of a batch is checked before any work, so none is written when one cannot be.
+TEST_F(CliBadInput, ABatchWithOneUnwritableOutputWritesNone) {
+  TempDir out;
+  testing::write_text(dir_.path("a.csv"), seed_text());
+  testing::write_text(dir_.path("b.csv"), seed_text());
+  std::filesystem::create_directory(out.path("b.forecast.csv"));
+  expect_one_line_error(motionpred("predict --model " + quote(f_.path) + " --input " + quote(dir_.path("a.csv")) +
+                                   " --input " + quote(dir_.path("b.csv")) + " --output " + quote(out.dir())),
+                        {out.path("b.forecast.csv") + ": is a directory"});
+  EXPECT_EQ(dir_entries(out.dir()), (std::vector<std::string>{"b.forecast.csv"}));
+}
+
 TEST_F(CliBadInput, UnknownOptionAndBadValues) {
   expect_one_line_error(motionpred("predict --model x --input y --output z --frobnicate"), {"frobnicate"}, 2);
   expect_one_line_error(motionpred("predict --model x --input y --output z --horizon 0"), {"horizon"}, 2);
