@@ -181,9 +181,31 @@ void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ord
               << fmt(100.0 * executed_flops_per_call / naive_flops, 1) << "% of the naive count)\n";
 }
 
+// CLI11's Range lets NaN through (every comparison with it is false).
+const CLI::Validator kFiniteNumber(
+    [](std::string& text) {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      return std::isfinite(v) ? std::string() : "must be a finite number, got " + text;
+    },
+    "FINITE");
+
+// The forecast buffer of one call, checked before it is allocated (as predict does).
+constexpr double kMaxBenchOutputBytes = 2.0 * (1 << 30);
+
+void check_output_size(const BenchOptions& o, const convmotion::Config& c) {
+  const double bytes = 4.0 * o.batch * o.horizon * c.raw_dim;
+  if (bytes > kMaxBenchOutputBytes)
+    throw convmotion::Error("--batch " + std::to_string(o.batch) + " x --horizon " + std::to_string(o.horizon) +
+                            " x raw_dim " + std::to_string(c.raw_dim) + " would need " +
+                            std::to_string(static_cast<long long>(bytes / (1 << 20))) +
+                            " MiB of forecast output, over 2048 MiB: lower --batch or --horizon");
+}
+
 void run_forecast_bench(const BenchOptions& o) {
   const auto model = convmotion::Model::load(o.model);
   const convmotion::Config& c = model->config();
+  check_output_size(o, c);
   convmotion::Forecaster forecaster(model, o.batch, o.threads);
   const std::vector<float> seeds = make_seeds(*model, o.input, o.batch);
   std::vector<float> out(static_cast<size_t>(o.batch) * o.horizon * c.raw_dim);
@@ -225,6 +247,7 @@ void run_forecast_bench(const BenchOptions& o) {
 void run_streaming_bench(const BenchOptions& o) {
   const auto model = convmotion::Model::load(o.model);
   const convmotion::Config& c = model->config();
+  check_output_size(o, c);
   convmotion::StreamingForecaster stream(model);
   std::vector<float> out(static_cast<size_t>(o.horizon) * c.raw_dim);
 
@@ -287,6 +310,7 @@ Run add_bench(CLI::App& app) {
       ->check(CLI::Range(0, 1 << 24))
       ->capture_default_str();
   sub->add_option("--min-time", o->min_time, "seconds of timed calls when --iterations is 0")
+      ->check(kFiniteNumber)
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
   sub->add_option("-w,--warmup", o->warmup, "untimed calls first")

@@ -1,5 +1,7 @@
 // motionpred: forecasts human motion with a convmotion weights file.
+#include <cstdio>
 #include <iostream>
+#include <new>
 #include <string>
 
 #include "cli.hpp"
@@ -57,8 +59,17 @@ int main(int argc, char** argv) {
   try {
     for (auto& [sub, run] : commands)
       if (sub->parsed()) run();
+  } catch (const std::bad_alloc&) {
+    std::cerr << "motionpred: out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "motionpred: " << e.what() << "\n";
+    return 1;
+  }
+  // A table or JSON line that did not reach stdout (a full disk, a closed pipe) is a failure.
+  std::cout.flush();
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::cerr << "motionpred: stdout: write failed\n";
     return 1;
   }
   return 0;

@@ -290,6 +290,11 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
     throw Error(model_path + ": raw_dim " + std::to_string(raw_dim) + ", but the " + protocol_name(o.protocol) +
                 " protocol needs " + std::to_string(protocol_raw_dim(o.protocol)) + "-value poses");
   if (o.windows < 1) throw Error("--windows " + std::to_string(o.windows) + ": need at least 1 window");
+  // Every window's seed, forecast and per-frame errors are held until the tables are made
+  // (about 100 KB a window for the CMU model): bounded so that a typo cannot ask for gigabytes.
+  if (o.windows > kMaxEvalWindows)
+    throw Error("--windows " + std::to_string(o.windows) + ": at most " + std::to_string(kMaxEvalWindows) +
+                " windows per action");
   if (cfg.frame_ms <= 0 || 1000 % cfg.frame_ms != 0)
     throw Error(model_path + ": frame_ms " + std::to_string(cfg.frame_ms) +
                 " does not divide the protocol's 1000 ms horizon into whole frames");

@@ -98,10 +98,12 @@ std::unique_ptr<Metric> make_euler_metric();
 // more Metric appended here: every table, average, interval and JSON entry follows.
 std::vector<std::unique_ptr<Metric>> protocol_metrics(Protocol p);
 
+constexpr int kMaxEvalWindows = 10000;  // per action; Options::windows above this is an Error
+
 struct Options {
   Protocol protocol = Protocol::kCmu;
   std::string data_dir;
-  int windows = 8;
+  int windows = 8;  // at most kMaxEvalWindows
   int threads = 0;  // Forecaster threads; 0 = one per hardware thread
 };
 

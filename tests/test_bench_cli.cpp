@@ -87,6 +87,30 @@ TEST(BenchCli, ErrorsAreOneLineAndNameTheProblem) {
 
   r = run_command(bench + " --batch 0");
   EXPECT_EQ(r.exit_code, 2);
+
+  for (const char* nan : {"nan", "NaN", "-nan"}) {  // CLI11's Range alone lets NaN through
+    r = run_command(bench + " -t 1 --min-time " + nan);
+    EXPECT_EQ(r.exit_code, 2) << nan << ": " << r.err;
+    EXPECT_NE(r.err.find(std::string("--min-time: must be a finite number, got ") + nan), std::string::npos) << r.err;
+  }
+
+  // The output buffer is bounded before it is allocated (this one would be 13 TiB).
+  r = run_command(bench + " -t 1 -n 1 -w 0 --batch 65536 --horizon 1048576");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--batch 65536 x --horizon 1048576 x raw_dim 51 would need"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("MiB of forecast output, over 2048 MiB"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
+}
+
+// A table that could not be written (a full disk, here /dev/full) is a failure, not exit 0.
+TEST(BenchCli, AFailedWriteToStdoutFailsTheCommand) {
+  for (const std::string& cmd :
+       {" bench -m " + kModel + " -t 1 -n 2 -w 0", " info -m " + kModel, " info --json -m " + kModel}) {
+    // run_command sends stdout to its own file; the group's redirection wins inside it.
+    const CommandResult r = run_command("{ " + motionpred_path() + cmd + " > /dev/full; }");
+    EXPECT_EQ(r.exit_code, 1) << cmd;
+    EXPECT_EQ(r.err, "motionpred: stdout: write failed\n") << cmd;
+  }
 }
 
 }  // namespace

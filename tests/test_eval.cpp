@@ -743,9 +743,24 @@ TEST(EvalCli, H36mProtocolComesFromTheModelsDataset) {
 TEST(EvalCli, BadWindowsValueIsAUsageError) {
   Cli cli;
   REQUIRE_CLI(cli);
-  const t::CommandResult r = cli.eval("--model " + kSmallModel + " --data . --windows 0");
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("--windows"), std::string::npos) << r.err;
+  for (const char* n : {"0", "10001"}) {  // 10000 windows hold about 1 GB of forecasts
+    const t::CommandResult r = cli.eval("--model " + kSmallModel + " --data . --windows " + n);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(std::string("--windows: Value ") + n + " not in range 1 to 10000"), std::string::npos)
+        << r.err;
+  }
+}
+
+TEST(EvalLibrary, RefusesMoreWindowsThanItsLimitBeforeAnyWork) {
+  ev::Options o;
+  o.data_dir = ".";
+  o.windows = ev::kMaxEvalWindows + 1;
+  try {
+    ev::evaluate(convmotion::Model::load(kSmallModel), kSmallModel, o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "--windows 10001: at most 10000 windows per action");
+  }
 }
 
 }  // namespace
