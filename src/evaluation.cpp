@@ -519,7 +519,7 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
 
 std::string format_table(const Report& rep, bool per_window) {
   const bool with_ci = rep.windows > 8;
-  const size_t cw = with_ci ? 14 : 8, pred_w = 15;
+  const size_t pred_w = 15;
   size_t name_w = 22;  // wider when a window's label needs it, so every column stays aligned
   if (per_window)
     for (const ActionResult& a : rep.actions)
@@ -528,42 +528,42 @@ std::string format_table(const Report& rep, bool per_window) {
   const Average all = average(rep, protocol_actions(rep.protocol));
   const std::vector<std::string>& subset = protocol_subset(rep.protocol);
   const Average five = average(rep, subset);
+  // A metric's rows are gathered first: its columns are as wide as its widest cell (MPJPE in
+  // millimetres with a half-width needs more than Euler angles do), two spaces apart at least.
+  struct Row {
+    std::string name, predictor;
+    std::vector<std::string> cells;
+    std::string text;  // printed after the name instead of cells ("absent (...)")
+  };
   for (size_t m = 0; m < rep.metrics.size(); ++m) {
-    out << "model " << rep.model_path << ", data " << rep.data_dir << ", " << protocol_name(rep.protocol)
-        << " protocol, " << rep.windows << " windows per action, " << rep.metric_descriptions[m]
-        << (with_ci ? " (mean +- 95% half-width over windows)" : "") << "\n";
-    out << pad("action", name_w, false) << pad("", pred_w, false);
-    for (int ms : reported_ms()) out << pad(std::to_string(ms) + " ms", cw, true);
-    out << "\n";
+    std::vector<Row> rows;
     for (const ActionResult& a : rep.actions) {
       if (!a.present) {
-        out << pad(a.action, name_w, false) << "absent (no " << a.missing << ")\n";
+        rows.push_back({a.action, "", {}, "absent (no " + a.missing + ")"});
         continue;
       }
       for (size_t p = 0; p < rep.predictors.size(); ++p) {
-        out << pad(p == 0 ? a.action : "", name_w, false) << pad(predictor_label(rep.predictors[p]), pred_w, false);
+        Row row{p == 0 ? a.action : "", predictor_label(rep.predictors[p]), {}, ""};
         const ErrorTable& t = a.errors[m][p];
-        for (int f : rep.report_frames) out << pad(cell(t.mean(f), ci95(t, f), with_ci), cw, true);
-        out << "\n";
+        for (int f : rep.report_frames) row.cells.push_back(cell(t.mean(f), ci95(t, f), with_ci));
+        rows.push_back(std::move(row));
       }
       if (!per_window) continue;
-      for (int w = 0; w < rep.windows; ++w) {
-        const std::string label = window_label(a, w);
+      for (int w = 0; w < rep.windows; ++w)
         for (size_t p = 0; p < rep.predictors.size(); ++p) {
-          out << pad(p == 0 ? label : "", name_w, false) << pad(predictor_label(rep.predictors[p]), pred_w, false);
+          Row row{p == 0 ? window_label(a, w) : "", predictor_label(rep.predictors[p]), {}, ""};
           const ErrorTable& t = a.errors[m][p];
           for (int f : rep.report_frames)
-            out << pad(cell(t.values[static_cast<size_t>(w) * t.horizon + f], 0.0, false), cw, true);
-          out << "\n";
+            row.cells.push_back(cell(t.values[static_cast<size_t>(w) * t.horizon + f], 0.0, false));
+          rows.push_back(std::move(row));
         }
-      }
     }
     auto avg_rows = [&](const Average& avg, const std::string& label) {
       for (size_t p = 0; p < rep.predictors.size(); ++p) {
-        out << pad(p == 0 ? label : "", name_w, false) << pad(predictor_label(rep.predictors[p]), pred_w, false);
+        Row row{p == 0 ? label : "", predictor_label(rep.predictors[p]), {}, ""};
         for (size_t k = 0; k < rep.report_frames.size(); ++k)
-          out << pad(cell(avg.mean[m][p][k], avg.ci95[m][p][k], with_ci), cw, true);
-        out << "\n";
+          row.cells.push_back(cell(avg.mean[m][p][k], avg.ci95[m][p][k], with_ci));
+        rows.push_back(std::move(row));
       }
     };
     avg_rows(all, "average (" + std::to_string(all.actions.size()) + " present)");
@@ -571,9 +571,29 @@ std::string format_table(const Report& rep, bool per_window) {
       if (five.complete)
         avg_rows(five, "average_5");
       else
-        out << pad("average_5", name_w, false) << "not computed: one of its actions is absent\n";
-      out << "average_5 = " << join(subset, ", ") << "\n";
+        rows.push_back({"average_5", "", {}, "not computed: one of its actions is absent"});
     }
+    size_t cw = with_ci ? 14 : 8;
+    for (const Row& row : rows)
+      for (const std::string& c : row.cells) cw = std::max(cw, c.size() + 2);
+
+    out << "model " << rep.model_path << ", data " << rep.data_dir << ", " << protocol_name(rep.protocol)
+        << " protocol, " << rep.windows << " windows per action, " << rep.metric_descriptions[m]
+        << (with_ci ? " (mean +- 95% half-width over windows)" : "") << "\n";
+    out << pad("action", name_w, false) << pad("", pred_w, false);
+    for (int ms : reported_ms()) out << pad(std::to_string(ms) + " ms", cw, true);
+    out << "\n";
+    for (const Row& row : rows) {
+      out << pad(row.name, name_w, false);
+      if (!row.text.empty()) {
+        out << row.text << "\n";
+        continue;
+      }
+      out << pad(row.predictor, pred_w, false);
+      for (const std::string& c : row.cells) out << pad(c, cw, true);
+      out << "\n";
+    }
+    if (!subset.empty()) out << "average_5 = " << join(subset, ", ") << "\n";
     if (rep.windows <= 8)
       out << "note: " << rep.windows
           << " windows per action make the per-action figures noisy; --windows 64 shows the spread\n";

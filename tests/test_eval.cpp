@@ -631,6 +631,23 @@ TEST(EvalCli, WindowsAbove8AddIntervalsToTheTable) {
   EXPECT_NE(r.out.find("20 windows per action"), std::string::npos);
   EXPECT_NE(r.out.find("+-"), std::string::npos);
   EXPECT_EQ(r.out.find("noisy"), std::string::npos);
+  // Columns stay apart however wide a cell gets (position errors in mm with their intervals):
+  // every row holds as many cells as the header has horizons.
+  std::istringstream lines(r.out);
+  int rows = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("+-") == std::string::npos || line.rfind("model ", 0) == 0) continue;  // not the title
+    std::istringstream words(line);
+    int cells = 0;
+    for (std::string w; words >> w;)
+      if (w.find("+-") != std::string::npos) {
+        ++cells;
+        EXPECT_EQ(w.find("+-"), w.rfind("+-")) << "cells run together: " << line;
+      }
+    EXPECT_EQ(cells, 6) << line;
+    ++rows;
+  }
+  EXPECT_GE(rows, 8);  // soccer and both averages, two predictors, at least one metric
 }
 
 // The per-window rows are the windows whose mean the action row shows: in the JSON, every
