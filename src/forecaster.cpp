@@ -125,18 +125,26 @@ Forecaster::~Forecaster() = default;
 Forecaster::Forecaster(Forecaster&&) noexcept = default;
 Forecaster& Forecaster::operator=(Forecaster&&) noexcept = default;
 
-int Forecaster::max_batch() const { return scratch_->max_batch; }
-int Forecaster::threads() const { return scratch_->threads; }
+// A moved-from Forecaster holds nothing; using it is a caller's bug, reported as one.
+Forecaster::Scratch& Forecaster::live() const {
+  if (!scratch_) throw Error("Forecaster: used after it was moved from");
+  return *scratch_;
+}
+
+const Model& Forecaster::model() const { return (live(), *model_); }
+
+int Forecaster::max_batch() const { return live().max_batch; }
+int Forecaster::threads() const { return live().threads; }
 
 int64_t Forecaster::executed_multiply_adds() const {
   int64_t n = 0;
-  for (const auto& lane : scratch_->lanes) n += lane->multiply_adds();
+  for (const auto& lane : live().lanes) n += lane->multiply_adds();
   return n;
 }
 
 size_t Forecaster::scratch_bytes() const {
   size_t n = 0;
-  for (const auto& lane : scratch_->lanes) n += lane->bytes();
+  for (const auto& lane : live().lanes) n += lane->bytes();
   return n;
 }
 
@@ -144,8 +152,8 @@ void Forecaster::forecast(const float* seeds, int batch, int horizon, float* out
   if (batch < 1) throw Error("forecast: batch must be >= 1, got " + std::to_string(batch));
   if (horizon < 1) throw Error("forecast: horizon must be >= 1, got " + std::to_string(horizon));
   if (!seeds || !out) throw Error("forecast: seeds and out must not be null");
-  Scratch& s = *scratch_;
-  const Config& c = model_->config();
+  Scratch& s = live();
+  const Config& c = model_->config();  // live() has checked that the object holds a model
   check_seeds_finite("forecast", seeds, batch, c);
   for (int first = 0; first < batch; first += s.max_batch) {
     s.seeds = seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;
@@ -157,7 +165,7 @@ void Forecaster::forecast(const float* seeds, int batch, int horizon, float* out
 }
 
 std::vector<float> Forecaster::forecast(const std::vector<float>& seeds, int batch, int horizon) {
-  const Config& c = model_->config();
+  const Config& c = model().config();
   const size_t need = static_cast<size_t>(std::max(batch, 0)) * c.seed_length * c.raw_dim;
   if (seeds.size() != need)
     throw Error("forecast: seeds holds " + std::to_string(seeds.size()) + " floats, expected batch " +
@@ -169,12 +177,12 @@ std::vector<float> Forecaster::forecast(const std::vector<float>& seeds, int bat
 }
 
 void Forecaster::classify(const float* seeds, int batch, float* probabilities) {
-  const Config& c = model_->config();
+  const Config& c = model().config();
   if (c.classes.empty()) throw Error(model_->impl().path + ": the model has no classes (config.classes is empty)");
   if (batch < 1) throw Error("classify: batch must be >= 1, got " + std::to_string(batch));
   if (!seeds || !probabilities) throw Error("classify: seeds and probabilities must not be null");
   check_seeds_finite("classify", seeds, batch, c);
-  Scratch& s = *scratch_;
+  Scratch& s = live();
   for (int first = 0; first < batch; first += s.max_batch) {
     s.seeds = seeds + static_cast<size_t>(first) * c.seed_length * c.raw_dim;
     s.out = probabilities + static_cast<size_t>(first) * c.classes.size();

@@ -147,6 +147,20 @@ const Skeleton& skeleton_for_dataset(const std::string& dataset) {
 }
 
 void forward_kinematics(const Skeleton& sk, const float* raw, float* xyz, RootPosition root) {
+  // A Skeleton is a plain struct a caller may edit: check what the fixed buffers and the
+  // parent-before-child order below rely on.
+  if (sk.joints < 1 || sk.joints > kMaxJoints)
+    throw Error("forward_kinematics: skeleton '" + sk.name + "' has " + std::to_string(sk.joints) +
+                " joints, expected 1 to " + std::to_string(kMaxJoints));
+  if (sk.parents.size() != static_cast<size_t>(sk.joints) || sk.offset.size() != 3 * static_cast<size_t>(sk.joints))
+    throw Error("forward_kinematics: skeleton '" + sk.name + "' has " + std::to_string(sk.parents.size()) +
+                " parents and " + std::to_string(sk.offset.size()) + " offset values for " + std::to_string(sk.joints) +
+                " joints (expected " + std::to_string(sk.joints) + " and " + std::to_string(3 * sk.joints) + ")");
+  for (int i = 0; i < sk.joints; ++i)
+    if (sk.parents[i] >= i || sk.parents[i] < -1)
+      throw Error("forward_kinematics: skeleton '" + sk.name + "': joint " + std::to_string(i) + " has parent " +
+                  std::to_string(sk.parents[i]) + ", expected -1 or a joint before it");
+  if (!raw || !xyz) throw Error("forward_kinematics: raw_pose and xyz must not be null");
   std::array<double, 9 * kMaxJoints> rot;
   std::array<double, 3 * kMaxJoints> pos;
   for (int i = 0; i < sk.joints; ++i) {

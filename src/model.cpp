@@ -427,6 +427,7 @@ const std::vector<TensorInfo>& Model::tensors() const { return impl_->tensors; }
 int64_t Model::parameter_count() const { return impl_->parameter_count; }
 
 int64_t Model::multiply_adds(int horizon) const {
+  if (horizon < 1) throw Error("multiply_adds: horizon must be >= 1, got " + std::to_string(horizon));
   const Impl& m = *impl_;
   const int64_t decoder = static_cast<int64_t>(m.decoder_fc1_long.in) * m.decoder_fc1_long.out +
                           static_cast<int64_t>(m.decoder_fc1_short.in) * m.decoder_fc1_short.out +

@@ -246,5 +246,34 @@ TEST(Kinematics, BodySides) {
   EXPECT_STREQ(side_name(Side::kCentre), "centre");
 }
 
+// Skeleton is an editable struct: a caller's own one is checked, not trusted, before the
+// fixed 64-joint buffers are filled.
+TEST(Kinematics, AnInconsistentSkeletonIsAnErrorNotAnOverflow) {
+  std::vector<float> raw(3 + 3 * 70, 0.f), xyz(3 * 70);
+  auto error_of = [&](const Skeleton& sk) {
+    try {
+      forward_kinematics(sk, raw.data(), xyz.data());
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  Skeleton big = cmu();
+  big.joints = 70;
+  big.parents.resize(70, 0);
+  big.offset.resize(210, 0.f);
+  EXPECT_EQ(error_of(big), "forward_kinematics: skeleton 'cmu' has 70 joints, expected 1 to 64");
+  Skeleton sizes = cmu();
+  sizes.parents.pop_back();
+  EXPECT_EQ(error_of(sizes),
+            "forward_kinematics: skeleton 'cmu' has 37 parents and 114 offset values for 38 joints (expected 38 and "
+            "114)");
+  Skeleton order = cmu();
+  order.parents[5] = 9;
+  EXPECT_EQ(error_of(order),
+            "forward_kinematics: skeleton 'cmu': joint 5 has parent 9, expected -1 or a joint before it");
+  EXPECT_EQ(error_of(cmu()), "no error");
+}
+
 }  // namespace
 }  // namespace convmotion

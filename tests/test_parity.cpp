@@ -226,5 +226,39 @@ TEST(Forecaster, RefusesMoreThanItsThreadLimitAndReportsTheThreadsItRuns) {
   EXPECT_EQ(Forecaster(f.model, 1, 3).threads(), 3);  // one sequence: 3 threads share each GEMM
 }
 
+TEST(Forecaster, AMovedFromObjectThrowsInsteadOfCrashing) {
+  const Fixture f = load_fixture("valid_d45");
+  Forecaster a(f.model, 1, 1);
+  Forecaster b(std::move(a));
+  std::vector<float> seed(static_cast<size_t>(f.model->config().seed_length) * f.model->config().raw_dim, 0.f);
+  EXPECT_EQ(error_of([&] { a.forecast(seed, 1, 2); }), "Forecaster: used after it was moved from");
+  EXPECT_EQ(error_of([&] { (void)a.threads(); }), "Forecaster: used after it was moved from");
+  EXPECT_EQ(error_of([&] { (void)a.model(); }), "Forecaster: used after it was moved from");
+  EXPECT_EQ(b.forecast(seed, 1, 2).size(), 2u * f.model->config().raw_dim);
+  StreamingForecaster s(f.model);
+  StreamingForecaster t(std::move(s));
+  EXPECT_EQ(error_of([&] { s.push(seed.data()); }), "StreamingForecaster: used after it was moved from");
+  EXPECT_EQ(error_of([&] { (void)s.ready(); }), "StreamingForecaster: used after it was moved from");
+  EXPECT_FALSE(t.ready());
+}
+
+TEST(Streaming, ANonFiniteValueIsNamedByItsFrameAndDim) {
+  const Fixture f = load_fixture("valid_d45");
+  StreamingForecaster s(f.model);
+  std::vector<float> frame(static_cast<size_t>(f.model->config().raw_dim), 0.f);
+  for (int i = 0; i < 3; ++i) s.push(frame.data());
+  frame[7] = std::nanf("");
+  EXPECT_EQ(error_of([&] { s.push(frame.data()); }),
+            "push: value nan is not finite at frame 3, dim 7 (0-based, frames counted since construction or reset; "
+            "the frame was not added)");
+  EXPECT_EQ(s.frames_pushed(), 3);
+}
+
+TEST(Model, MultiplyAddsNeedAHorizonOfAtLeastOne) {
+  const Fixture f = load_fixture("valid_d45");
+  EXPECT_EQ(error_of([&] { (void)f.model->multiply_adds(0); }), "multiply_adds: horizon must be >= 1, got 0");
+  EXPECT_GT(f.model->multiply_adds(1), 0);
+}
+
 }  // namespace
 }  // namespace convmotion

@@ -71,7 +71,7 @@ class CONVMOTION_API Model {
   const std::vector<TensorInfo>& tensors() const;  // as stored in the file
   int64_t parameter_count() const;                 // network weights, without norm.*
   // Multiply-adds of one forecast of `horizon` frames at batch 1, counted naively (every
-  // short-term window encoded from scratch), as SPEC section 1 counts them.
+  // short-term window encoded from scratch), as SPEC section 1 counts them. horizon >= 1.
   int64_t multiply_adds(int horizon) const;
 
   struct Impl;
@@ -89,7 +89,8 @@ class CONVMOTION_API Model {
 // A batch is split over `threads` worker threads owned by this object (0: one per hardware
 // thread); with max_batch 1 they share each layer's output columns instead. Results are
 // bit-identical whatever the batch size or thread count. Not safe to call from two threads
-// at once: give each thread its own Forecaster over the shared Model.
+// at once: give each thread its own Forecaster over the shared Model. A moved-from
+// Forecaster (or StreamingForecaster) throws Error from every member.
 class CONVMOTION_API Forecaster {
  public:
   // The constructor throws Error when its workers would need more scratch than this.
@@ -111,7 +112,7 @@ class CONVMOTION_API Forecaster {
   // Throws Error if the model has no classes.
   void classify(const float* seeds, int batch, float* probabilities);
 
-  const Model& model() const { return *model_; }
+  const Model& model() const;
   int max_batch() const;
   // Threads a forecast runs on, the caller's included: the `threads` asked for (or the
   // hardware's), but at most max_batch unless max_batch is 1.
@@ -123,6 +124,7 @@ class CONVMOTION_API Forecaster {
 
  private:
   struct Scratch;
+  Scratch& live() const;  // throws Error on a moved-from object
   std::shared_ptr<const Model> model_;
   std::unique_ptr<Scratch> scratch_;
 };
@@ -146,10 +148,11 @@ class CONVMOTION_API StreamingForecaster {
   void forecast(int horizon, float* out);
   std::vector<float> forecast(int horizon);
 
-  const Model& model() const { return *model_; }
+  const Model& model() const;
 
  private:
   struct State;
+  State& live() const;  // throws Error on a moved-from object
   std::shared_ptr<const Model> model_;
   std::unique_ptr<State> state_;
 };
