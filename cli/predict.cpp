@@ -65,7 +65,7 @@ Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, c
   const std::string at_end = t.line.empty() ? path : path + ":" + std::to_string(t.line.back());
   if (kept < cfg.seed_length)
     throw convmotion::Error(at_end + ": the file ends after " + std::to_string(t.rows) + " frames" +
-                            (o.every > 1 ? " give " + std::to_string(kept) + after : std::string()) +
+                            (o.every > 1 ? " (" + std::to_string(kept) + after + ")" : std::string()) +
                             ", the model needs a seed of " + std::to_string(cfg.seed_length));
   const int first = o.start >= 0 ? o.start : kept - cfg.seed_length;
   if (first + cfg.seed_length > kept)
@@ -77,7 +77,11 @@ Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, c
   if (o.continuation) {
     const int end = std::min(kept, first + cfg.seed_length + o.horizon);
     if (end == first + cfg.seed_length)
-      throw convmotion::Error(path + ": --continuation: no frames follow the seed (use --start)");
+      throw convmotion::Error(path + ": --continuation: no frames follow the seed (it ends at frame " +
+                              std::to_string(first + cfg.seed_length) + " of " + std::to_string(kept) + after + ")" +
+                              (kept == cfg.seed_length ? ": the file holds only the seed"
+                               : o.start >= 0          ? ": give an earlier --start"
+                                                       : ": give --start"));
     s.truth.assign(at(first + cfg.seed_length), at(end));
   }
   return s;

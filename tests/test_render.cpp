@@ -21,6 +21,7 @@
 #include "render/motion.hpp"
 #include "render/plot.hpp"
 #include "render/raster.hpp"
+#include "render/scene.hpp"
 #include "testing.hpp"
 
 namespace convmotion {
@@ -238,6 +239,22 @@ TEST(RenderStrip, OneScaleForAllFramesAndTheFigureStandsUpright) {
     // The head is at the top, the feet (the lowest line ends) a full body height below it.
     EXPECT_LT(std::stod(head[0]->attr("cy")) + 150, low);
   }
+}
+
+// An SVG is XML, which must be well-formed UTF-8: a title or file name that is not (a
+// Latin-1 name, a cut sequence) is shown with U+FFFD, never copied byte for byte.
+TEST(RenderSvg, TextIsEscapedIntoWellFormedUtf8) {
+  using render::xml_escape;
+  EXPECT_EQ(xml_escape("a<b>&\"c'"), "a&lt;b&gt;&amp;&quot;c&apos;");
+  EXPECT_EQ(xml_escape("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x8f\x83"), "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x8f\x83");
+  const std::string fffd = "\xef\xbf\xbd";
+  EXPECT_EQ(xml_escape("a\xff" "b"), "a" + fffd + "b");
+  EXPECT_EQ(xml_escape("caf\xe9"), "caf" + fffd);                        // Latin-1
+  EXPECT_EQ(xml_escape("\xe2\x82"), fffd + fffd);                        // cut off
+  EXPECT_EQ(xml_escape("\xc0\xaf"), fffd + fffd);                        // overlong '/'
+  EXPECT_EQ(xml_escape("\xed\xa0\x80"), fffd + fffd + fffd);             // a surrogate
+  EXPECT_EQ(xml_escape("\xf4\x90\x80\x80"), fffd + fffd + fffd + fffd);  // past U+10FFFF
+  EXPECT_EQ(xml_escape("tab\tok\x01\x1f"), "tab\tok");
 }
 
 TEST(RenderStrip, RejectsMismatchedClips) {

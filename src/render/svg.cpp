@@ -60,9 +60,42 @@ std::string hex(Rgb c) {
   return buf;
 }
 
+namespace {
+
+// Bytes of the well-formed UTF-8 sequence at text[i], or 0 when none starts there (a stray
+// continuation byte, an overlong form, a surrogate, past U+10FFFF, or a cut-off sequence).
+size_t utf8_sequence(const std::string& text, size_t i) {
+  const auto byte = [&](size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char b0 = byte(i);
+  if (b0 < 0x80) return 1;
+  size_t n = 0;
+  unsigned lo = 0x80, hi = 0xbf;  // the allowed range of the second byte
+  if (b0 >= 0xc2 && b0 <= 0xdf) {
+    n = 2;
+  } else if (b0 >= 0xe0 && b0 <= 0xef) {
+    n = 3;
+    if (b0 == 0xe0) lo = 0xa0;  // overlong
+    if (b0 == 0xed) hi = 0x9f;  // surrogates
+  } else if (b0 >= 0xf0 && b0 <= 0xf4) {
+    n = 4;
+    if (b0 == 0xf0) lo = 0x90;  // overlong
+    if (b0 == 0xf4) hi = 0x8f;  // past U+10FFFF
+  } else {
+    return 0;
+  }
+  if (i + n > text.size()) return 0;
+  if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
+  for (size_t k = 2; k < n; ++k)
+    if (byte(i + k) < 0x80 || byte(i + k) > 0xbf) return 0;
+  return n;
+}
+
+}  // namespace
+
 std::string xml_escape(const std::string& text) {
   std::string out;
-  for (char c : text) {
+  for (size_t i = 0; i < text.size();) {
+    const char c = text[i];
     switch (c) {
       case '&':
         out += "&amp;";
@@ -80,9 +113,23 @@ std::string xml_escape(const std::string& text) {
         out += "&apos;";
         break;
       default:
+        if (static_cast<unsigned char>(c) >= 0x80) {
+          // An XML file must be well-formed UTF-8: a byte that starts no valid sequence (a
+          // Latin-1 file name, a cut title) is shown as U+FFFD, the replacement character.
+          const size_t n = utf8_sequence(text, i);
+          if (n == 0) {
+            out += "\xEF\xBF\xBD";
+            ++i;
+          } else {
+            out.append(text, i, n);
+            i += n;
+          }
+          continue;
+        }
         // Control characters are not allowed in XML 1.0; they have no business in a label.
         if (static_cast<unsigned char>(c) >= 0x20 || c == '\t') out.push_back(c);
     }
+    ++i;
   }
   return out;
 }
