@@ -248,7 +248,9 @@ TEST(RenderSvg, TextIsEscapedIntoWellFormedUtf8) {
   EXPECT_EQ(xml_escape("a<b>&\"c'"), "a&lt;b&gt;&amp;&quot;c&apos;");
   EXPECT_EQ(xml_escape("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x8f\x83"), "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x8f\x83");
   const std::string fffd = "\xef\xbf\xbd";
-  EXPECT_EQ(xml_escape("a\xff" "b"), "a" + fffd + "b");
+  EXPECT_EQ(xml_escape("a\xff"
+                       "b"),
+            "a" + fffd + "b");
   EXPECT_EQ(xml_escape("caf\xe9"), "caf" + fffd);                        // Latin-1
   EXPECT_EQ(xml_escape("\xe2\x82"), fffd + fffd);                        // cut off
   EXPECT_EQ(xml_escape("\xc0\xaf"), fffd + fffd);                        // overlong '/'
