@@ -26,8 +26,10 @@ bool is_blank(char c) { return c == ' ' || c == '\t'; }
 std::string quoted(std::string_view s) {
   constexpr size_t kShown = 40;
   std::string out(s.substr(0, kShown));
+  // Printable ASCII only: a binary or mis-encoded file must not put raw bytes (an escape
+  // sequence, invalid UTF-8) on the user's terminal.
   for (char& c : out)
-    if (static_cast<unsigned char>(c) < 0x20) c = '?';
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
   return "'" + out + (s.size() > kShown ? "...'" : "'");
 }
 
@@ -67,6 +69,12 @@ FieldKind parse_field(std::string_view f, float* value, std::string* why, size_t
     return FieldKind::kBad;
   }
   if (ptr != last) {
+    // "infl" or "nanos" begin like a number (inf, nan) but are words: maybe column names.
+    const unsigned char c0 = static_cast<unsigned char>(f[0] == '"' && f.size() > 1 ? f[1] : f[0]);
+    if (std::isalpha(c0)) {
+      *why = quoted(f) + " is not a number";
+      return FieldKind::kName;
+    }
     *offset = static_cast<size_t>(ptr - f.data());
     *why = "trailing characters " + quoted(std::string_view(ptr, static_cast<size_t>(last - ptr))) +
            " after the number in " + quoted(f);
@@ -130,7 +138,9 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
       if (first_blank == 0) first_blank = line_no;
       continue;
     }
-    if (first_blank != 0) fail_at(source, first_blank, 1, "empty line between frames");
+    if (first_blank != 0)
+      fail_at(source, first_blank, 1,
+              table.rows == 0 && !header ? "empty line before the first frame" : "empty line between frames");
     split_fields(l, &fields);
     const bool first = (line_no == 1);
     const size_t row_start = table.values.size();

@@ -93,6 +93,9 @@ TEST(Csv, HeaderRowIsRecognisedAndSkipped) {
   EXPECT_EQ(parse("\"x\", \"y\" , _z\r\n1,2,3\r\n", 3).rows, 1);
   // Without an expected width the header sets it.
   EXPECT_EQ(parse("root_x,root_y\n1,2\n").cols, 2);
+  // Names that begin like a number's spelling (inf, nan, e) are names too.
+  EXPECT_EQ(parse("infl,nanos,exp\n1,2,3\n", 3).rows, 1);
+  EXPECT_EQ(error_of("1,2\n1,infl\n", 2), "seed.csv:2:3: field 2: 'infl' is not a number");
 }
 
 TEST(Csv, LeadingPlusIsAccepted) {
@@ -185,10 +188,12 @@ TEST(Csv, NonNumeric) {
   EXPECT_EQ(error_of("1,+-1\n", 2), "seed.csv:1:3: field 2: '+-1' is not a number");
   EXPECT_EQ(error_of("1,++1\n", 2), "seed.csv:1:3: field 2: '++1' is not a number");
   EXPECT_EQ(error_of("1,+\n", 2), "seed.csv:1:3: field 2: '+' is not a number");
-  // Control bytes are not echoed raw.
+  // Control bytes, DEL and non-ASCII bytes (a binary file, invalid UTF-8) are not echoed raw.
   EXPECT_EQ(error_of(std::string_view("1,\x01\x02\n", 5), 2),
             "seed.csv:1:3: field 2: '?"
             "?' is not a number");
+  EXPECT_EQ(error_of("1,-\x7f\xff\xc3\xa9\n", 2),
+            "seed.csv:1:3: field 2: '-" + std::string(4, '?') + "' is not a number");
 }
 
 TEST(Csv, NanAndInfAreRejected) {
@@ -224,7 +229,7 @@ TEST(Csv, EmptyField) {
 TEST(Csv, InteriorBlankLine) {
   EXPECT_EQ(error_of("1,2\n\n3,4\n", 2), "seed.csv:2:1: empty line between frames");
   EXPECT_EQ(error_of("1,2\r\n \t\r\n\r\n3,4\r\n", 2), "seed.csv:2:1: empty line between frames");
-  EXPECT_EQ(error_of("\n1,2\n", 2), "seed.csv:1:1: empty line between frames");
+  EXPECT_EQ(error_of("\n1,2\n", 2), "seed.csv:1:1: empty line before the first frame");
 }
 
 TEST(Csv, OverLongLine) {
@@ -291,7 +296,7 @@ TEST(Csv, ReadPoseCsvFromFiles) {
 // newlines is refused without storing a record per line.
 TEST(Csv, ManyBlankLinesAreCheap) {
   const std::string text = std::string(1 << 22, '\n') + "1,2\n";
-  EXPECT_EQ(error_of(text, 2), "seed.csv:1:1: empty line between frames");
+  EXPECT_EQ(error_of(text, 2), "seed.csv:1:1: empty line before the first frame");
   EXPECT_EQ(error_of(std::string(1 << 22, '\n'), 2), "seed.csv:1:1: no frames (only blank lines)");
 }
 
