@@ -54,7 +54,8 @@ def paper_row(values):
     return "| paper (ConvSeq2Seq) | " + " | ".join(cell(v) for v in values) + " |"
 
 
-def table(report, title, with_paper):
+def table(report, title, with_paper, metric=""):
+    """metric "" is the Euler error; "_mpjpe" the position error (keys model_mpjpe, ...)."""
     horizons = report["horizons_ms"]
     out = [f"### {title}", "", "| | " + " | ".join(f"{h} ms" for h in horizons) + " |",
            "|---|" + "---|" * len(horizons)]
@@ -62,10 +63,10 @@ def table(report, title, with_paper):
         if entry == "absent" or isinstance(entry, str):
             out.append(f"| **{action}** | absent: no test file in the data set |" + " |" * (len(horizons) - 1))
             continue
-        ci = entry.get("model_ci95")
-        zci = entry.get("zero_velocity_ci95")
-        out.append(row(f"**{action}** model", entry["model"], horizons, ci))
-        out.append(row("zero-velocity", entry["zero_velocity"], horizons, zci))
+        ci = entry.get(f"model{metric}_ci95")
+        zci = entry.get(f"zero_velocity{metric}_ci95")
+        out.append(row(f"**{action}** model", entry["model" + metric], horizons, ci))
+        out.append(row("zero-velocity", entry["zero_velocity" + metric], horizons, zci))
         if with_paper and action in PAPER:
             out.append(paper_row(PAPER[action]))
     for key, label in (("average", "average over the actions present"),
@@ -73,8 +74,9 @@ def table(report, title, with_paper):
         avg = report.get(key)
         if not avg:
             continue
-        out.append(row(f"**{label}** model", avg["model"], horizons, avg.get("model_ci95")))
-        out.append(row("zero-velocity", avg["zero_velocity"], horizons, avg.get("zero_velocity_ci95")))
+        out.append(row(f"**{label}** model", avg["model" + metric], horizons, avg.get(f"model{metric}_ci95")))
+        out.append(row("zero-velocity", avg["zero_velocity" + metric], horizons,
+                       avg.get(f"zero_velocity{metric}_ci95")))
         if with_paper and key == "average_5":
             out.append(paper_row(PAPER_AVERAGE_5))
     return "\n".join(out)
@@ -180,7 +182,7 @@ def training_section(prov, cpu):
                 f"weights, shipped until this stage)" if st.get("init_from_sha256") else "")
         out.append(f"""### Stage {i + 1}: {st['title']}
 
-- Command: `{st['command']}`{init}{(chr(10) + "  (" + st['note'] + ")") if st.get('note') else ""}
+- Command: `{st['command']}`{init}{(chr(10) + "  (" + st['note'] + ")") if st.get('note') else ""}{(chr(10) + "- Source of this stage's figures: " + st['source'] + ".") if st.get('source') else ""}
 - Iterations: {reached}; the weights passed on are {"the exponential moving average of the weights at step" if st.get("exported") == "ema" else "those of step"} {st['exported_step']:,}
   ({"`best_ema.pt`: the EMA's best validation" if st.get("exported") == "ema" else "`best.pt`: best validation"}).
 - Wall time: {st['elapsed_h']:.1f} h of training (the log runs from {st['log_first']} to {st['log_last']}, pauses between resumes included), on {st.get('machine', cpu)}
@@ -243,8 +245,9 @@ def main():
 A format-v1 model (SPEC section 2) of the convolutional sequence-to-sequence network
 (Li et al., CVPR 2018) for the CMU motion-capture subset, trained with the reference
 PyTorch module (`tools/reference.py`) by `tools/train.py` and exported by `tools/export.py`.
-This card is written by `tools/model_card.py` from the files named in its docstring;
-every figure below is what `motionpred eval` printed.
+This card is written by `tools/model_card.py` from the files named in its docstring:
+every evaluation figure below is what `motionpred eval` printed, and each stage's
+validation table is that run's own record, kept in `weights/provenance.json`.
 
 | | |
 |---|---|
@@ -292,7 +295,20 @@ With 64 windows per action (`--windows 64`), mean ± 95% interval; less noisy th
 
 {table(report64, "64 windows", False)}
 """
-    card += """
+    card += f"""
+`motionpred eval` also prints the mean per-joint position error (CMU skeleton units, about
+mm; root position and rotation removed; the paper reports no such figure):
+
+{table(report8, "Position error, 8 windows", False, "_mpjpe")}
+"""
+    if report64:
+        card += f"""
+{table(report64, "Position error, 64 windows", False, "_mpjpe")}
+"""
+    running = report8["actions"].get("running", {})
+    running_possible = running.get("possible_starts", "?") if isinstance(running, dict) else "?"
+    running_distinct = running.get("distinct_windows", "?") if isinstance(running, dict) else "?"
+    card += f"""
 `weights/cmu.eval.json` holds the same protocol computed by the Python reference
 (`tools/eval_fixture.py eval --model weights/cmu.safetensors --out weights/cmu.eval.json`);
 `tests/test_eval.cpp` checks that the C++ evaluation equals it within 1e-4.
@@ -302,13 +318,14 @@ With 64 windows per action (`--windows 64`), mean ± 95% interval; less noisy th
 - `washwindow` had no training data: its row measures generalization from other actions.
 - `basketball_signal` and `directing_traffic` have no test files here, so they are absent.
 - The `running` test file is short (82 frames after taking every second row): its 8
-  windows nearly coincide.
+  windows are drawn from only {running_possible} possible starts, {running_distinct} of them distinct (a repeated
+  window counts each time it is drawn, as in the protocol).
 - 8 windows per action make single cells noisy (see the 64-window table).
 - What the network reads of a seed (the SPEC's valid-padding geometry at D = 70, pinned by
   `WhatTheNetworkSees.CmuGeometryNeverReadsTheLastThreeDimsAndReadsFrame48FromStep3On`):
-  neither encoder reads the last three normalized dims (raw columns 111-113, the last
-  joint), which follow the last seed frame plus what the decoder infers from the other
-  joints; and the first three predicted frames do not depend on seed frame 48 (the long-term
+  neither encoder reads the last three normalized dims (raw columns 111-113, joint 36's
+  exp-map; joint 37's columns 114-116 are not among the used dims at all), which follow the
+  last seed frame plus what the decoder infers from the other joints; and the first three predicted frames do not depend on seed frame 48 (the long-term
   encoder reads frames 0-47, the first short-term window frames 30-45; frame 49 enters
   through the residual).
 """
