@@ -419,7 +419,9 @@ ConvEncoder make_encoder_geometry(const std::string& path, const Config& cfg, co
   return enc;
 }
 
-Model::Model(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Model::Model(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {
+  if (!impl_) throw Error("Model: built without weights (use Model::load)");
+}
 Model::~Model() = default;
 
 const Config& Model::config() const { return impl_->config; }

@@ -56,7 +56,7 @@ struct Config {
 
 struct TensorInfo {
   std::string name;
-  std::string dtype;  // "F32" or "I64"
+  std::string dtype;  // as in the file: "F32" or "I64" for the tensors the engine reads
   std::vector<int64_t> shape;
   int64_t bytes = 0;
 };
@@ -74,9 +74,11 @@ class CONVMOTION_API Model {
   // short-term window encoded from scratch), as SPEC section 1 counts them. horizon >= 1.
   int64_t multiply_adds(int horizon) const;
 
+  // Internal (src/model_impl.hpp: the packed weights the engine reads); not part of the
+  // API. Use load().
   struct Impl;
   const Impl& impl() const { return *impl_; }
-  explicit Model(std::unique_ptr<Impl> impl);
+  explicit Model(std::unique_ptr<Impl> impl);  // throws Error when impl is null
   ~Model();
 
  private:
