@@ -42,6 +42,10 @@ from reference import Config, ConvSeq2Seq, Normalization  # noqa: E402
 
 FORMAT = "convmotion"
 FORMAT_VERSION = "1"
+# SPEC section 2: the config keys every format-v1 file holds (readers ignore others).
+REQUIRED_CONFIG_KEYS = ("raw_dim", "input_dim", "seed_length", "long_frames", "window", "channels", "kernel",
+                        "stride", "padding", "leaky_slope", "hidden", "decoder_hidden", "classes", "frame_ms",
+                        "dataset")
 
 
 def _np(x, dtype):
@@ -60,6 +64,13 @@ def _check_norm(norm: Normalization, cfg: Config):
         raise ValueError("norm.dims_to_use must be increasing indices in [0, raw_dim)")
     if not np.all(np.isfinite(norm.std)) or np.any(norm.std <= 0):
         raise ValueError("norm.std must be finite and positive")
+    if not np.all(np.isfinite(norm.mean)):
+        bad = int(np.flatnonzero(~np.isfinite(norm.mean))[0])
+        raise ValueError(f"norm.mean[{bad}] is not finite ({norm.mean[bad]})")
+    unused = np.setdiff1d(np.arange(cfg.raw_dim), d)
+    off = unused[norm.std[unused] != 1.0]
+    if off.size:
+        raise ValueError(f"norm.std of unused dim {int(off[0])} is {norm.std[off[0]]}, SPEC section 2 stores 1.0")
 
 
 def tensors_of(model: ConvSeq2Seq, norm: Normalization, cfg: Config) -> dict:
@@ -74,6 +85,9 @@ def tensors_of(model: ConvSeq2Seq, norm: Normalization, cfg: Config) -> dict:
         if tuple(v.shape) != tuple(ref[k].shape):
             raise ValueError(f"{k}: shape {tuple(v.shape)} does not match config {tuple(ref[k].shape)}")
         out[k] = _np(v, "<f4")
+        if not np.all(np.isfinite(out[k])):
+            bad = int(np.flatnonzero(~np.isfinite(out[k]))[0])
+            raise ValueError(f"{k}: element {bad} is not finite ({out[k].reshape(-1)[bad]})")
     out["norm.mean"] = _np(norm.mean, "<f4")
     out["norm.std"] = _np(norm.std, "<f4")
     out["norm.dims_to_use"] = _np(norm.dims_to_use, "<i8")
@@ -102,10 +116,22 @@ def serialize(tensors: dict, metadata: dict) -> bytes:
 
 
 def save(path, model: ConvSeq2Seq, norm: Normalization, cfg: Config) -> None:
+    """Checks, writes a temporary file beside `path`, reads it back with load(), then
+    renames it into place: a failure leaves no file (and an existing one unchanged)."""
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "config": cfg.to_json()}
     data = serialize(tensors_of(model, norm, cfg), meta)
-    with open(path, "wb") as f:
-        f.write(data)
+    path = os.fspath(path)
+    tmp = f"{path}.tmp-{os.getpid()}"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        load(tmp)  # self-check: what was written reads back
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def load(path):
@@ -114,7 +140,18 @@ def load(path):
         meta = f.metadata() or {}
         if meta.get("format") != FORMAT or meta.get("format_version") != FORMAT_VERSION:
             raise ValueError(f"{path}: not a convmotion format-v1 file (metadata {meta})")
-        cfg = Config.from_json(meta["config"])
+        if "config" not in meta:
+            raise ValueError(f"{path}: __metadata__ has no 'config'")
+        try:
+            d = json.loads(meta["config"])
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}: __metadata__.config is not valid JSON: {e}") from None
+        if not isinstance(d, dict):
+            raise ValueError(f"{path}: __metadata__.config must be a JSON object")
+        missing = [k for k in REQUIRED_CONFIG_KEYS if k not in d]
+        if missing:  # as the C++ loader: no defaults for what SPEC section 2 requires
+            raise ValueError(f"{path}: config is missing key '{missing[0]}'")
+        cfg = Config.from_json(d)
         t = {k: f.get_tensor(k) for k in f.keys()}
     for k in ("norm.mean", "norm.std"):
         if k not in t or t[k].dtype != np.float32:
@@ -138,17 +175,36 @@ def load(path):
 
 def load_checkpoint(path):
     """Training checkpoint (layout at the top of this file) -> (model, norm, cfg)."""
+    if os.path.isdir(path):
+        raise ValueError(f"{path}: is a directory, not a checkpoint")
+    if not os.path.exists(path):
+        raise ValueError(f"{path}: no such file")
+    with open(path, "rb") as f:
+        head = f.read(16)
+    if len(head) >= 9 and head[8:9] == b"{":
+        raise ValueError(f"{path}: a safetensors file, not a training checkpoint (export reads train.py's .pt files)")
     try:
         ck = torch.load(path, map_location="cpu", weights_only=True)
     except Exception:  # e.g. numpy arrays inside "norm"
-        ck = torch.load(path, map_location="cpu", weights_only=False)
+        try:
+            ck = torch.load(path, map_location="cpu", weights_only=False)
+        except Exception as e:
+            raise ValueError(f"{path}: not a readable torch checkpoint ({type(e).__name__}: {e})") from None
+    if not isinstance(ck, dict) or any(k not in ck for k in ("model", "config", "norm")):
+        have = sorted(ck) if isinstance(ck, dict) else type(ck).__name__
+        raise ValueError(f"{path}: a checkpoint needs the keys model, config and norm; it has {have}")
     cfg = ck["config"]
     cfg = Config.from_json(cfg) if isinstance(cfg, (str, bytes, dict)) else cfg
     n = ck["norm"]
     norm = Normalization(_np(n["mean"], np.float64), _np(n["std"], np.float64),
                          _np(n["dims_to_use"], np.int64))
     model = ConvSeq2Seq(cfg)
-    model.load_state_dict(ck["model"], strict=True)
+    try:
+        model.load_state_dict(ck["model"], strict=True)
+    except RuntimeError as e:
+        first = str(e).strip().splitlines()
+        raise ValueError(f"{path}: the weights do not fit the checkpoint's config: "
+                         f"{' '.join(x.strip() for x in first[:3])}") from None
     return model.eval(), norm, cfg
 
 
@@ -157,13 +213,26 @@ def main(argv=None):
     ap.add_argument("--checkpoint", required=True, help="torch.save'd dict {model, config, norm}")
     ap.add_argument("--output", required=True, help="output .safetensors path")
     a = ap.parse_args(argv)
-    model, norm, cfg = load_checkpoint(a.checkpoint)
-    save(a.output, model, norm, cfg)
-    load(a.output)  # self-check
+    folder = os.path.dirname(os.path.abspath(a.output))
+    try:
+        if os.path.isdir(a.output):
+            raise ValueError(f"{a.output}: is a directory (give a file name)")
+        if not os.path.isdir(folder):
+            raise ValueError(f"{a.output}: folder {folder} does not exist")
+        model, norm, cfg = load_checkpoint(a.checkpoint)  # its errors name the checkpoint
+    except (ValueError, OSError) as e:
+        print(f"export.py: {e}", file=sys.stderr)
+        return 1
+    try:
+        save(a.output, model, norm, cfg)  # checked, written, read back, renamed into place
+    except (ValueError, OSError) as e:
+        print(f"export.py: {a.checkpoint}: {e}", file=sys.stderr)
+        return 1
     n = sum(p.numel() for p in model.parameters())
     print(f"wrote {a.output}: {cfg.dataset}, padding {cfg.padding}, D={cfg.input_dim}, "
           f"raw_dim={cfg.raw_dim}, {len(cfg.classes)} classes, {n} parameters")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -88,3 +88,57 @@ def test_cli(tmp_path, as_numpy):
     for k, v in model.state_dict().items():
         assert torch.equal(m2.state_dict()[k], v)
     np.testing.assert_array_equal(n2.dims_to_use, norm.dims_to_use)
+
+
+def test_refuses_what_the_engine_would_refuse_and_leaves_no_file(tmp_path):
+    model, norm = make()
+    p = tmp_path / "x.safetensors"
+    sd = model.state_dict()
+    sd["decoder.fc2.bias"][0] = float("nan")
+    model.load_state_dict(sd)
+    with pytest.raises(ValueError, match=r"decoder.fc2.bias: element 0 is not finite"):
+        export.save(p, model, norm, CFG)
+    model, norm = make()
+    mean = norm.mean.copy()
+    mean[5] = np.inf
+    with pytest.raises(ValueError, match=r"norm.mean\[5\] is not finite"):
+        export.save(p, model, Normalization(mean, norm.std, norm.dims_to_use), CFG)
+    std = norm.std.copy()
+    std[7] = 7.0  # dim 7 is unused (constant in make())
+    with pytest.raises(ValueError, match=r"norm.std of unused dim 7 is 7.0"):
+        export.save(p, model, Normalization(norm.mean, std, norm.dims_to_use), CFG)
+    assert os.listdir(tmp_path) == []  # nothing written, not even a temporary file
+
+
+def test_load_requires_every_config_key_of_the_spec(tmp_path):
+    model, norm = make()
+    good = tmp_path / "m.safetensors"
+    export.save(good, model, norm, CFG)
+    from safetensors.numpy import load_file, save_file
+    tensors = load_file(str(good))
+    for key in ("seed_length", "padding"):
+        d = json.loads(CFG.to_json())
+        del d[key]
+        bad = tmp_path / f"no_{key}.safetensors"
+        save_file(tensors, str(bad), metadata={"format": "convmotion", "format_version": "1", "config": json.dumps(d)})
+        with pytest.raises(ValueError, match=f"config is missing key '{key}'"):
+            export.load(bad)
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    model, norm = make()
+    export.save(tmp_path / "m.safetensors", model, norm, CFG)
+    torch.save({"model": model.state_dict()}, tmp_path / "partial.pt")
+    cases = [
+        (tmp_path / "missing.pt", tmp_path / "o.safetensors", "missing.pt: no such file"),
+        (tmp_path / "m.safetensors", tmp_path / "o.safetensors", "a safetensors file, not a training checkpoint"),
+        (tmp_path, tmp_path / "o.safetensors", "is a directory, not a checkpoint"),
+        (tmp_path / "partial.pt", tmp_path / "o.safetensors", "needs the keys model, config and norm"),
+        (tmp_path / "partial.pt", tmp_path / "no" / "o.safetensors", "does not exist"),
+    ]
+    for ck, out, want in cases:
+        r = subprocess.run([sys.executable, os.path.join(HERE, "export.py"), "--checkpoint", str(ck), "--output",
+                            str(out)], capture_output=True, text=True)
+        assert r.returncode == 1, (ck, r.stderr)
+        assert r.stderr.count("\n") == 1 and r.stderr.startswith("export.py: ") and want in r.stderr, r.stderr
+        assert not out.exists()

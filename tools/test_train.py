@@ -67,6 +67,7 @@ def test_init_from_a_format_v1_file_copies_its_weights_and_checks_its_statistics
     src = ConvSeq2Seq(cfg)
     mean, std = np.linspace(-1, 1, 9), np.linspace(0.5, 2, 9)
     dims = np.array([0, 1, 3, 4, 6, 8], np.int64)
+    std[[2, 5, 7]] = 1.0  # unused dims: stored as 1.0 (SPEC section 2)
     path = str(tmp_path / "m.safetensors")
     X.save(path, src, Normalization(mean, std, dims), cfg)
     norm = {"mean": mean.tolist(), "std": std.tolist(), "dims_to_use": dims.tolist()}
@@ -289,3 +290,71 @@ def test_device_auto_is_the_cpu_without_a_gpu_and_cuda_then_a_one_line_error(tmp
     assert str(e.value).startswith("train.py: --device cuda: PyTorch sees no CUDA GPU")
     assert "\n" not in str(e.value)
     assert not (tmp_path / "out" / "latest.pt").exists()
+
+
+def test_an_out_folder_holding_a_run_is_not_overwritten_and_bad_flags_are_usage_errors(tmp_path):
+    import pytest
+
+    data = _synthetic_cmu_root(tmp_path / "data")
+    train.main(_run_args(data, tmp_path / "run", 2, ema=False))
+    before = (tmp_path / "run" / "latest.pt").read_bytes()
+    with pytest.raises(SystemExit) as e:
+        train.main(_run_args(data, tmp_path / "run", 2, "--seed", "5", ema=False))
+    assert str(e.value).startswith(f"train.py: {tmp_path / 'run'} already holds a run (latest.pt, best.pt, train.log)")
+    assert (tmp_path / "run" / "latest.pt").read_bytes() == before
+    train.main(_run_args(data, tmp_path / "run", 2, "--force", ema=False))  # asked for: replaced
+    # --resume of a folder without a checkpoint: one line, and nothing created.
+    with pytest.raises(SystemExit) as e:
+        train.main(_run_args(data, tmp_path / "none", 2, "--resume", ema=False))
+    assert str(e.value) == f"train.py: --resume: {tmp_path / 'none' / 'latest.pt'}: no such file"
+    assert not (tmp_path / "none").exists()
+    (tmp_path / "torn").mkdir()
+    (tmp_path / "torn" / "latest.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(SystemExit) as e:
+        train.main(_run_args(data, tmp_path / "torn", 2, "--resume", ema=False))
+    assert "latest.pt: not a readable checkpoint" in str(e.value) and "\n" not in str(e.value)
+    for flag, value in (("--ema", "1.5"), ("--val-every", "0"), ("--log-every", "0")):
+        with pytest.raises(SystemExit) as e:
+            train.parse(["--out", str(tmp_path / "x"), flag, value])
+        assert e.value.code == 2, flag
+
+
+def test_a_fine_tune_can_start_from_the_ema_checkpoint_and_checks_its_statistics(tmp_path):
+    import pytest
+
+    data = _synthetic_cmu_root(tmp_path / "data")
+    train.main(_run_args(data, tmp_path / "a", 2))  # --ema 0.9 writes best_ema.pt (no optimizer in it)
+    ema_ck = tmp_path / "a" / "best_ema.pt"
+    train.main(_run_args(data, tmp_path / "b", 2, "--init-from", str(ema_ck), ema=False))
+    assert "weights only, fresh optimizer state" in (tmp_path / "b" / "train.log").read_text()
+    ck = torch.load(ema_ck, map_location="cpu", weights_only=False)
+    ck["norm"]["mean"] = [m + 0.5 for m in ck["norm"]["mean"]]
+    torch.save(ck, tmp_path / "shifted.pt")
+    with pytest.raises(SystemExit, match="norm.mean differs from the statistics"):
+        train.main(_run_args(data, tmp_path / "c", 2, "--init-from", str(tmp_path / "shifted.pt"), ema=False))
+
+
+def test_ctrl_c_stops_at_a_step_boundary_with_latest_saved(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    data = _synthetic_cmu_root(tmp_path / "data")
+    out = tmp_path / "run"
+    args = _run_args(data, out, 100000, ema=False)
+    args[args.index("--val-every") + 1] = "100000"
+    p = subprocess.Popen([sys.executable, os.path.join(os.path.dirname(__file__), "train.py"), *args],
+                         stderr=subprocess.PIPE, text=True)
+    log = out / "train.log"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (log.exists() and "step 3/" in log.read_text()):
+        time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err
+    ck = torch.load(out / "latest.pt", map_location="cpu", weights_only=False)
+    assert ck["step"] >= 3
+    assert f"stopped by SIGINT at step {ck['step']}" in log.read_text()
+    assert not (out / "latest.pt.tmp").exists()

@@ -53,6 +53,7 @@ import json
 import math
 import os
 import random
+import signal
 import sys
 import time
 
@@ -160,8 +161,13 @@ def lr_at(step: int, args) -> float:
 
 
 def atomic_save(obj, path: str):
+    """Written beside `path`, flushed to disk, then renamed: a crash or power loss leaves the
+    old file or the new one, never a torn one."""
     tmp = path + ".tmp"
-    torch.save(obj, tmp)
+    with open(tmp, "wb") as f:
+        torch.save(obj, f)
+        f.flush()
+        os.fsync(f.fileno())
     os.replace(tmp, path)
 
 
@@ -169,7 +175,25 @@ def atomic_json(obj, path: str):
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
         json.dump(obj, f, indent=1)
+        f.flush()
+        os.fsync(f.fileno())
     os.replace(tmp, path)
+
+
+def read_checkpoint(path: str, what: str) -> dict:
+    """torch.load of a checkpoint train.py wrote, or a one-line SystemExit saying why not."""
+    if not os.path.isfile(path):
+        hint = ""
+        if os.path.exists(path + ".tmp"):
+            hint = f" ({path}.tmp is a checkpoint whose write was cut off: not used)"
+        raise SystemExit(f"train.py: {what} {path}: no such file{hint}")
+    try:
+        ck = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as e:  # truncated or not a torch file
+        raise SystemExit(f"train.py: {what} {path}: not a readable checkpoint ({type(e).__name__}: {e})") from None
+    if not isinstance(ck, dict) or "model" not in ck:
+        raise SystemExit(f"train.py: {what} {path}: not a train.py checkpoint (no 'model')")
+    return ck
 
 
 class Logger:
@@ -233,7 +257,20 @@ def parse(argv=None):
     ap.add_argument("--ckpt-minutes", type=float, default=3.0)
     ap.add_argument("--resume", action="store_true", help="continue from <out>/latest.pt")
     ap.add_argument("--bench", type=int, default=0, help="time this many steps, write nothing, exit")
-    return ap.parse_args(argv)
+    ap.add_argument("--force", action="store_true",
+                    help="start a new run in an --out that already holds one (its checkpoints are replaced)")
+    a = ap.parse_args(argv)
+    for name, ok, rule in (("--ema", 0.0 <= a.ema < 1.0, "must be in [0, 1)"),
+                           ("--log-every", a.log_every >= 1, "must be at least 1"),
+                           ("--val-every", a.val_every >= 1, "must be at least 1"),
+                           ("--val-windows", a.val_windows >= 1, "must be at least 1"),
+                           ("--iters", a.iters >= 1, "must be at least 1"),
+                           ("--batch", a.batch >= 1, "must be at least 1"),
+                           ("--threads", a.threads >= 1, "must be at least 1"),
+                           ("--ckpt-minutes", a.ckpt_minutes > 0, "must be positive")):
+        if not ok:
+            ap.error(f"{name} {getattr(a, name[2:].replace('-', '_'))}: {rule}")
+    return a
 
 
 def load_format_v1_weights(model, path, norm, data_root):
@@ -263,13 +300,20 @@ def main(argv=None):
     if dev.type == "cuda":  # reproducible convolutions over the fastest ones
         torch.backends.cudnn.benchmark = False
         torch.backends.cudnn.deterministic = True
+    latest = os.path.join(args.out, "latest.pt")
+    if not args.bench and not args.resume and not args.force:
+        held = [n for n in ("latest.pt", "best.pt", "train.log") if os.path.exists(os.path.join(args.out, n))]
+        if held:  # a second run would replace the first's checkpoints and mix the two logs
+            raise SystemExit(f"train.py: {args.out} already holds a run ({', '.join(held)}): "
+                             f"--resume continues it, --force replaces it, or give another --out")
+    if args.resume:
+        ck = read_checkpoint(latest, "--resume:")  # before anything is written
     if not args.bench:
         os.makedirs(args.out, exist_ok=True)
     log = Logger(os.path.join(args.out, "train.log")) if not args.bench else (lambda m: print(m, flush=True))
-    latest = os.path.join(args.out, "latest.pt")
-    ck = None
-    if args.resume:
-        ck = torch.load(latest, map_location="cpu", weights_only=False)
+    if not args.resume:
+        ck = None
+    else:
         saved = ck["args"]
         saved.setdefault("l2_on", "all")  # runs before the flag existed penalised biases
         saved.setdefault("anneal", False)
@@ -281,9 +325,14 @@ def main(argv=None):
         saved.setdefault("speeds", "")
         saved.setdefault("extra_walking", 0.0)
         saved.setdefault("val_windows", 8)  # best_val is only comparable with the same windows
-        for k in ("batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal",
-                  "init_from", "adversarial", "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init",
-                  "raw_weight", "mirror", "speeds", "extra_walking"):
+        saved.setdefault("iters", args.iters)
+        # --iters may grow a plain run, but an annealed one's learning rate is a function of it.
+        keep = ["batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal", "init_from", "adversarial",
+                "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init", "raw_weight", "mirror",
+                "speeds", "extra_walking"]
+        if saved["anneal"]:
+            keep.append("iters")
+        for k in keep:
             if getattr(args, k) != saved[k]:
                 log(f"note: --{k} {getattr(args, k)} differs from the checkpoint's {saved[k]}; "
                     f"using the checkpoint's value")
@@ -358,15 +407,25 @@ def main(argv=None):
         log(f"start: {vars(args)}")
         log(f"fine-tune from {args.init_from} (weights only; fresh optimizer state)")
     elif args.init_from:
-        src = torch.load(args.init_from, map_location="cpu", weights_only=False)
+        src = read_checkpoint(args.init_from, "--init-from")
+        src_norm = src.get("norm")
+        if src_norm is not None:  # the same check as for a format-v1 file
+            for k in ("mean", "std", "dims_to_use"):
+                a, b = np.asarray(src_norm[k], np.float64), np.asarray(norm[k], np.float64)
+                if a.shape != b.shape or not np.allclose(a, b, rtol=1e-5, atol=1e-6):
+                    raise SystemExit(f"train.py: {args.init_from}: norm.{k} differs from the statistics of the "
+                                     f"data in {args.data}")
         model.load_state_dict(src["model"])
-        opt.load_state_dict(src["optimizer"])
+        # best_ema.pt holds averaged weights only: Adam (and the discriminator) start fresh.
+        fresh = "optimizer" not in src
+        if not fresh:
+            opt.load_state_dict(src["optimizer"])
         if disc is not None and src.get("disc") is not None:
             disc.load_state_dict(src["disc"])
             dopt.load_state_dict(src["disc_optimizer"])
         log(f"start: {vars(args)}")
-        log(f"fine-tune from {args.init_from} (its step {src['step']}, "
-            f"its best val {src['best_val']:.4f})")
+        log(f"fine-tune from {args.init_from} (its step {src['step']}, its best val {src['best_val']:.4f}"
+            f"{'; weights only, fresh optimizer state' if fresh else ''})")
     else:
         log(f"start: {vars(args)}")
         log(f"data: {ds.raw_train_frames} raw training frames, D={st.D}, "
@@ -405,6 +464,20 @@ def main(argv=None):
                      "val_history": history, "time": time.strftime("%Y-%m-%d %H:%M:%S"),
                      "adversarial": args.adversarial, "cls_weight": args.cls_weight},
                     os.path.join(args.out, "status.json"))
+
+    # Ctrl-C or a kill (SIGTERM) ends the run at the next step boundary with latest.pt
+    # saved there, so that --resume continues exactly; a second Ctrl-C stops at once.
+    stop = []
+
+    def request_stop(signum, _frame):
+        if stop:
+            raise KeyboardInterrupt
+        stop.append(signal.Signals(signum).name)
+        print(f"train.py: {stop[0]}: stopping after this step (again to stop at once)", file=sys.stderr, flush=True)
+
+    if not args.bench:
+        signal.signal(signal.SIGINT, request_stop)
+        signal.signal(signal.SIGTERM, request_stop)
 
     model.train()
     if disc is not None:
@@ -520,11 +593,14 @@ def main(argv=None):
             checkpoint(latest, elapsed)
             status(elapsed, rate)
             t_ckpt = time.time()
-        elif time.time() - t_ckpt > args.ckpt_minutes * 60:
+        elif time.time() - t_ckpt > args.ckpt_minutes * 60 or stop:
             elapsed = elapsed0 + time.time() - t_start
             checkpoint(latest, elapsed)
             status(elapsed, rate)
             t_ckpt = time.time()
+        if stop:
+            log(f"stopped by {stop[0]} at step {step}: {latest} holds it; --resume continues")
+            raise SystemExit(130 if stop[0] == "SIGINT" else 143)
     log(f"done: step {step}, best val {best_val:.4f}, "
         f"{(elapsed0 + time.time() - t_start) / 60:.1f} min in total")
 
