@@ -112,8 +112,15 @@ def main(argv=None):
     ap.add_argument("--windows", type=int, default=8)
     ap.add_argument("--tol", type=float, default=1e-4)
     a = ap.parse_args(argv)
-
-    tensors, _ = read_safetensors(a.model)
+    if a.windows < 1:
+        ap.error(f"--windows {a.windows}: need at least 1")
+    for path, what in ((a.model, "--model"), (a.motionpred, "--motionpred")):
+        if not os.path.isfile(path):
+            raise SystemExit(f"cleanroom_eval.py: {what} {path}: no such file")
+    try:
+        tensors, _ = read_safetensors(a.model)
+    except Exception as e:
+        raise SystemExit(f"cleanroom_eval.py: {a.model}: not a safetensors file ({e})") from None
     mean = tensors["norm.mean"].astype(np.float64)
     std = tensors["norm.std"].astype(np.float64)
     used = tensors["norm.dims_to_use"].astype(np.int64)
@@ -133,6 +140,8 @@ def main(argv=None):
             lines[act] = [s.rstrip("\r\n") for s in f][::2]  # a blank line fails the parse below, as in motionpred
         starts[act] = window_starts(len(lines[act]), a.windows)
 
+    if not present:
+        raise SystemExit(f"cleanroom_eval.py: {a.data}: no test files (test/<action>/<action>_1.txt) for any action")
     with tempfile.TemporaryDirectory() as work:
         seeds = []
         for act in present:
@@ -145,8 +154,11 @@ def main(argv=None):
         os.mkdir(out_dir)
         # one input writes to a file, several into a folder (motionpred predict --help)
         target = out_dir if len(seeds) > 1 else os.path.join(out_dir, os.path.basename(seeds[0])[:-4] + ".forecast.csv")
-        subprocess.run([a.motionpred, "predict", "-m", a.model, "-i", *seeds, "-o", target, "-H", "25", "-q"],
-                       check=True)
+        r = subprocess.run([a.motionpred, "predict", "-m", a.model, "-i", *seeds, "-o", target, "-H", "25", "-q"],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            raise SystemExit(f"cleanroom_eval.py: motionpred predict failed (exit {r.returncode}): "
+                             f"{r.stderr.strip().splitlines()[-1] if r.stderr.strip() else 'no message'}")
         mine = {}
         for act in present:
             raw = parse_rows(os.path.join(a.data, "test", act, act + "_1.txt"), lines[act])

@@ -550,15 +550,18 @@ def write_doc(path, r):
     add("")
     add("## Same forecast")
     add("")
-    add(f"Batch {max(s['batches'])}, {s['horizon']} frames, raw space, each against a float64 PyTorch reference "
-        "(`tools/reference.py forecast_raw`); relative = max abs diff / max |reference|. Tolerance "
-        f"{s['tolerance']:g} relative.")
+    add(f"{s['horizon']} frames, raw space, each against a float64 PyTorch reference "
+        "(`tools/reference.py forecast_raw`) on the same seeds; relative = the largest |difference| / "
+        f"max(1, |reference|) over every element. Tolerance {s['tolerance']:g} relative. The peers are checked at "
+        "every batch and thread count they are timed at; motionpred (`motionpred predict`) once, on the "
+        f"batch of {max(s['batches'])}, since its result does not depend on batch or threads (its tests).")
     add("")
-    add("| runtime | max abs diff | relative | |")
-    add("|---|---|---|---|")
+    add("| runtime | settings checked | max abs diff | relative | |")
+    add("|---|---|---|---|---|")
     for rt in RUNTIMES:
         a = r["agreement"][rt]
-        add(f"| {LABEL[rt]} | {a['abs']:.3g} | {a['rel']:.3g} | {'ok' if a['rel'] <= s['tolerance'] else 'FAIL'} |")
+        add(f"| {LABEL[rt]} | {a.get('settings', 1)} | {a['abs']:.3g} | {a['rel']:.3g} | "
+            f"{'ok' if a['rel'] <= s['tolerance'] else 'FAIL'} |")
     add("")
     add("## Latency")
     add("")
@@ -855,6 +858,12 @@ def main(argv=None):
     ap.add_argument("--doc", default=os.path.join("docs", "PERFORMANCE.md"))
     ap.add_argument("--plot", default=os.path.join("docs", "perf_latency_vs_batch.png"))
     a = ap.parse_args(argv)
+    # The defaults are the repository's own paths; what the caller gave is relative to where
+    # the caller is, so it is made absolute before the working folder becomes the repository.
+    for name in ("model", "build_dir", "data", "doc", "plot"):
+        value = getattr(a, name, None)
+        if isinstance(value, str) and value != ap.get_default(name):
+            setattr(a, name, os.path.abspath(value))
     os.chdir(_REPO)
     t_start = time.time()
     commands = []
@@ -864,6 +873,8 @@ def main(argv=None):
         raise Failure(f"{motionpred}: not built (cmake --build {a.build_dir}), or pass --build-dir")
     if 1 not in a.batches or max(a.batches) < 2:
         raise Failure("--batches must include 1 and a larger batch")
+    if a.horizon < 1 or min(a.threads) < 1 or a.rounds < 1 or not a.seconds > 0:
+        raise Failure("--horizon, --threads and --rounds must be at least 1 and --seconds positive")
 
     work = tempfile.mkdtemp(prefix="convmotion-compare-")
     try:
@@ -889,7 +900,10 @@ def main(argv=None):
         else:
             r["model_kind"] = "the weights file given"
             r["model_kind_short"] = os.path.basename(model_path)
-        model, norm, cfg = export.load(model_path)
+        try:
+            model, norm, cfg = export.load(model_path)
+        except Exception as e:  # export.load's ValueError, or the safetensors library's own errors
+            raise Failure(f"{model_path}: not a format-v1 model ({e})") from None
         r["model_path"] = model_path
         r["model_shown"] = model_path.replace(work, "$WORK")
         r["model_sha"] = sha256(model_path)
@@ -928,15 +942,28 @@ def main(argv=None):
         commands.append(" ".join(shlex.quote(c) for c in cmd[:9]) + " -i SEED_000.csv ... SEED_063.csv")
         engine = np.stack([np.loadtxt(os.path.join(out_dir, f"s{i:03d}.forecast.csv"), delimiter=",", ndmin=2)
                            for i in range(n_max)])
-        outs = {"motionpred": engine}
-        for rt in PEERS:
-            outs[rt] = norm.denormalize(peers.forecast_norm(rt, n_max, max(a.threads)).astype(np.float64))
-        scale = np.abs(ref).max()
+        # Every element against the reference, relative to max(1, |reference|): the root
+        # position (tens of units) does not loosen the check on the angles (about 1). The
+        # peers are checked at every batch and thread count they are timed at (each is its
+        # own session or compiled model); motionpred's result does not depend on either
+        # (tests/test_threads.cpp, test_parity.cpp), and predict runs the whole batch.
+        def worst(o, want):
+            diff = np.abs(o - want)
+            return float(diff.max()), float((diff / np.maximum(1.0, np.abs(want))).max())
+
         r["agreement"] = {}
-        for rt, o in outs.items():
-            d = float(np.abs(o - ref).max())
-            r["agreement"][rt] = {"abs": d, "rel": d / scale}
-            log(f"  {rt:12s} max abs diff {d:.3g} (relative {d / scale:.3g})")
+        d_abs, d_rel = worst(engine, ref)
+        r["agreement"]["motionpred"] = {"abs": d_abs, "rel": d_rel, "settings": 1}
+        for rt in PEERS:
+            d_abs = d_rel = 0.0
+            for t in sorted(a.threads):
+                for b in sorted(a.batches):
+                    o = norm.denormalize(peers.forecast_norm(rt, b, t).astype(np.float64))
+                    x_abs, x_rel = worst(o, ref[:b])
+                    d_abs, d_rel = max(d_abs, x_abs), max(d_rel, x_rel)
+            r["agreement"][rt] = {"abs": d_abs, "rel": d_rel, "settings": len(a.threads) * len(a.batches)}
+        for rt, x in r["agreement"].items():
+            log(f"  {rt:12s} max abs diff {x['abs']:.3g} (relative {x['rel']:.3g}, {x['settings']} setting(s))")
         bad = [rt for rt, x in r["agreement"].items() if not x["rel"] <= a.tolerance]
         if bad:
             raise Failure(f"forecasts differ beyond {a.tolerance:g} relative: {', '.join(bad)}; nothing written")

@@ -255,13 +255,22 @@ def main(argv=None):
     ap.add_argument("--windows", type=int, default=8)
     ap.add_argument("--float64", action="store_true", help="run the model in float64 (default float32)")
     args = ap.parse_args(argv)
+    if args.windows < 1:
+        ap.error(f"--windows {args.windows}: need at least 1")
+    if not os.path.isdir(os.path.join(args.data, "test")):
+        raise SystemExit(f"eval.py: {args.data}: no test/ folder (give the cmu_mocap folder that holds test/<action>/)")
 
     forecast = None
     if args.model:
         import torch
         import export
         from reference import Normalization
-        model, norm, cfg = export.load(args.model)
+        if not os.path.isfile(args.model):
+            raise SystemExit(f"eval.py: {args.model}: no such file")
+        try:
+            model, norm, cfg = export.load(args.model)
+        except Exception as e:  # ValueError of ours, or the safetensors library's own errors
+            raise SystemExit(f"eval.py: {args.model}: not a format-v1 model ({e})") from None
         from reference import forecast_raw
         stats = Normalization(norm.mean, norm.std, norm.dims_to_use)
         dt = torch.float64 if args.float64 else torch.float32
@@ -275,6 +284,8 @@ def main(argv=None):
         dtype_note = None
 
     seqs, absent = load_test_set(args.data, stats)
+    if not seqs:  # as motionpred eval and eval_fixture.py: nothing measured is a failure
+        raise SystemExit(f"eval.py: {args.data}: no test files (test/<action>/<action>_1.txt) for any action")
     res = evaluate_sequences(seqs, stats, forecast, args.windows)
     out = {"data": args.data, "windows": args.windows, "report_ms": list(REPORT_MS),
            "absent": absent, "zero_velocity": summarize(res, "zero_velocity"),

@@ -202,6 +202,8 @@ def main(argv=None):
     ap.add_argument("--data", help=f"cmu_mocap root (default {DEFAULT_DATA} from the repository root)")
     ap.add_argument("--windows", type=int, default=8)
     a = ap.parse_args(argv)
+    if a.windows < 1:
+        ap.error(f"--windows {a.windows}: need at least 1")
     if a.command == "euler-cases":
         euler_cases()
         return
@@ -220,7 +222,14 @@ def main(argv=None):
         if not a.model or not a.out:
             ap.error("eval needs --model and --out")
         a.data = a.data or os.path.normpath(os.path.join(REPO, DEFAULT_DATA))
-        res = evaluate(a.model, a.data, a.windows)
+        if not os.path.isfile(a.model):
+            raise SystemExit(f"eval_fixture.py: {a.model}: no such file")
+        try:
+            res = evaluate(a.model, a.data, a.windows)
+        except SystemExit:
+            raise
+        except Exception as e:  # a file that is not format v1 (export.load's ValueError, safetensors' own)
+            raise SystemExit(f"eval_fixture.py: {a.model}: {type(e).__name__}: {e}") from None
         write_json(a.out, res)
         print(f"wrote {a.out}")
     for k in ("average", "average_5"):

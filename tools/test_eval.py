@@ -161,6 +161,26 @@ def test_eval_fixture_refuses_a_data_folder_without_any_test_file(tmp_path):
         eval_fixture.evaluate(small, str(tmp_path), 8)
 
 
+
+def test_eval_py_bad_inputs_are_one_line_errors(tmp_path):
+    import subprocess
+    tools = os.path.dirname(os.path.abspath(__file__))
+    small = os.path.join(os.path.dirname(tools), "tests", "fixtures", "eval", "cmu_small.safetensors")
+    (tmp_path / "test" / "walking").mkdir(parents=True)  # a test/ folder without any test file
+    (tmp_path / "notamodel.pt").write_bytes(b"\x80\x02junk")
+    cases = [
+        (["--model", small, "--data", str(tmp_path / "nowhere")], "no test/ folder"),
+        (["--model", small, "--data", str(tmp_path)], "no test files (test/<action>/<action>_1.txt) for any action"),
+        (["--model", str(tmp_path / "missing.safetensors"), "--data", str(tmp_path)], "missing.safetensors: no such file"),
+        (["--model", str(tmp_path / "notamodel.pt"), "--data", str(tmp_path)], "not a format-v1 model"),
+    ]
+    for args, want in cases:
+        r = subprocess.run([sys.executable, os.path.join(tools, "eval.py"), *args], capture_output=True, text=True)
+        assert r.returncode == 1, (args, r.stderr)
+        assert r.stderr.startswith("eval.py: ") and r.stderr.count("\n") == 1 and want in r.stderr, r.stderr
+    r = subprocess.run([sys.executable, os.path.join(tools, "eval.py"), "--windows", "0"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--windows 0: need at least 1" in r.stderr
+
 if __name__ == "__main__":
     for k, f in list(globals().items()):
         if k.startswith("test_") and callable(f) and f.__code__.co_argcount == 0:  # fixtures need pytest
