@@ -9,7 +9,9 @@ model=weights/cmu.safetensors
 sample=data/samples/walking_1.txt   # CMU test sequence walking_1 (117 numbers a frame)
 
 bash scripts/install-deps.sh
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+# The same configuration as scripts/test.sh, so that running it next rebuilds nothing.
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCONVMOTION_WERROR=ON -DCONVMOTION_BUILD_TESTS=ON \
+  -DCONVMOTION_BUILD_BENCH=ON >/dev/null
 cmake --build "$build" -j "$(nproc)" --target motionpred
 
 if [ ! -f "$model" ]; then

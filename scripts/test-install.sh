@@ -4,12 +4,12 @@
 # pkg-config) in fresh folders, runs them and checks what they print.
 # Usage: scripts/test-install.sh [build-dir]     (a build dir that scripts/test.sh built)
 # Env:   CONVMOTION_CMU_TEST_FILE  CMU test file for the full-size part
-#        (default /work/shared/data/cmu_mocap/test/walking/walking_1.txt; skipped if absent)
+#        (default data/samples/walking_1.txt, the sequence the repository bundles)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 build=$(cd "${1:-build}" && pwd)
-cmu_file=${CONVMOTION_CMU_TEST_FILE:-/work/shared/data/cmu_mocap/test/walking/walking_1.txt}
+cmu_file=${CONVMOTION_CMU_TEST_FILE:-$root/data/samples/walking_1.txt}
 fixture=$root/tests/fixtures/valid_d45.safetensors  # raw_dim 51, seed 50, 3 classes
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/convmotion-install.XXXXXX")
@@ -118,6 +118,73 @@ for v in shared static; do
 done
 ldd "$tmp/pc-static" >"$tmp/ldd-pc.txt"
 ! grep -q libconvmotion "$tmp/ldd-pc.txt" || fail "pc-static loads libconvmotion.so"
+
+step "building the C++ consumer with pkg-config (shared, then static)"
+cxx_pc() {  # output, libs...
+  local out=$1
+  shift
+  c++ -std=c++17 $warn "${pc_cflags[@]}" examples/consumer/forecast_csv.cpp -o "$out" "$@"
+}
+cxx_pc "$tmp/pc-cxx-shared" "${pc_libs[@]}" -Wl,-rpath,"$prefix/lib"
+cxx_pc "$tmp/pc-cxx-static" "${pc_static[@]}"
+for v in shared static; do
+  "$tmp/pc-cxx-$v" "$fixture" "$tmp/seed.csv" 10 >"$tmp/pc-cxx-$v.csv" 2>/dev/null || fail "pc-cxx-$v"
+  cmp -s "$tmp/shared.csv" "$tmp/pc-cxx-$v.csv" || fail "the pkg-config C++ consumer ($v) forecasts differently"
+done
+
+step "compiling every installed header alone, and a kinematics program against the install"
+for h in "$prefix"/include/convmotion/*; do
+  name=${h#"$prefix"/include/}
+  case $h in
+  *.h)
+    printf '#include <%s>\nint main(void) { return 0; }\n' "$name" >"$tmp/alone.c"
+    cc -std=c99 $warn -I"$prefix/include" -fsyntax-only "$tmp/alone.c" || fail "$name does not compile alone as C99"
+    ;;
+  *.hpp)
+    printf '#include <%s>\nint main() { return 0; }\n' "$name" >"$tmp/alone.cpp"
+    c++ -std=c++17 $warn -Wshadow -I"$prefix/include" -fsyntax-only "$tmp/alone.cpp" || fail "$name does not compile alone"
+    ;;
+  esac
+done
+cat >"$tmp/kin.cpp" <<'KIN'
+#include <convmotion/kinematics.hpp>
+#include <cstdio>
+#include <vector>
+int main() {
+  const convmotion::Skeleton& sk = convmotion::skeleton_for_dataset("cmu");
+  std::vector<float> raw(static_cast<size_t>(sk.raw_dim), 0.f), xyz(static_cast<size_t>(sk.joints) * 3);
+  convmotion::forward_kinematics(sk, raw.data(), xyz.data());
+  try {
+    convmotion::skeleton_for_dataset("mars");
+  } catch (const convmotion::Error& e) {  // declared through kinematics.hpp alone
+    std::printf("%d joints, %s\n", sk.joints, e.what());
+  }
+  return 0;
+}
+KIN
+c++ -std=c++17 $warn "${pc_cflags[@]}" "$tmp/kin.cpp" -o "$tmp/kin" "${pc_libs[@]}" -Wl,-rpath,"$prefix/lib"
+"$tmp/kin" >"$tmp/kin.out" || fail "the kinematics program failed"
+grep -q '^38 joints, dataset "mars" has no known skeleton' "$tmp/kin.out" || fail "the kinematics program printed: $(cat "$tmp/kin.out")"
+
+step "find_package(convmotion COMPONENTS static), from a moved prefix"
+mkdir -p "$tmp/static-pkg"
+cat >"$tmp/static-pkg/CMakeLists.txt" <<CMAKE
+cmake_minimum_required(VERSION 3.16)
+project(static_pkg CXX)
+find_package(convmotion CONFIG REQUIRED COMPONENTS static)
+add_executable(forecast_csv $root/examples/consumer/forecast_csv.cpp)
+target_link_libraries(forecast_csv PRIVATE convmotion::convmotion_static)
+CMAKE
+installed=$prefix
+mv "$installed" "$tmp/moved"
+prefix=$tmp/moved  # configure() finds the package here
+configure "$tmp/static-pkg" "$tmp/static-pkg-build"
+ldd "$tmp/static-pkg-build/forecast_csv" >"$tmp/ldd-sp.txt"
+! grep -q libconvmotion "$tmp/ldd-sp.txt" || fail "convmotion::convmotion_static links libconvmotion.so"
+"$tmp/static-pkg-build/forecast_csv" "$fixture" "$tmp/seed.csv" 10 >"$tmp/sp.csv" 2>/dev/null || fail "static-pkg forecast_csv"
+cmp -s "$tmp/shared.csv" "$tmp/sp.csv" || fail "the find_package static consumer forecasts differently"
+mv "$tmp/moved" "$installed"
+prefix=$installed
 
 # Full size: a model with raw_dim 117 over a real CMU test file.
 if [ ! -f "$cmu_file" ]; then

@@ -35,7 +35,6 @@ if(TARGET motionpred)
 endif()
 # Forward kinematics, and the figures of motionpred render (SVG parsed with expat).
 convmotion_test(test_kinematics test_kinematics.cpp)
-target_compile_definitions(test_kinematics PRIVATE CONVMOTION_CMU_DATA_DIR="${CONVMOTION_CMU_DATA_DIR}")
 pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
 convmotion_test(test_render test_render.cpp)
 target_link_libraries(test_render PRIVATE convmotion_render PkgConfig::EXPAT PkgConfig::ZLIB)

@@ -1,7 +1,6 @@
 // Forward kinematics: the embedded skeletons, the formula of data/skeletons.json (row
 // vectors, child rotation applied before the parent's) and the derived body sides.
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 
 #include <cmath>
 #include <map>
@@ -184,12 +183,10 @@ TEST(Kinematics, ChildRotationComesBeforeTheParents) {
   EXPECT_NEAR(p[9 + 2] - p[6 + 2], 499.5032, 1e-2);
 }
 
-// Against the same formula in numpy (float64) on a real frame: walking_1.txt, every second
-// row, frame 120.
+// Against the same formula in numpy (float64) on a real frame: walking_1.txt (the CMU test
+// file, bundled in data/samples/), every second row, frame 120.
 TEST(Kinematics, MatchesTheNumpyFormulaOnARealFrame) {
-  const std::string path = std::string(CONVMOTION_CMU_DATA_DIR) + "/test/walking/walking_1.txt";
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) GTEST_SKIP() << path << " not found";
+  const std::string path = std::string(CONVMOTION_FIXTURES_DIR) + "/../../data/samples/walking_1.txt";
   const PoseTable t = read_pose_csv(path, 117);
   ASSERT_GT(t.rows, 240);
   const std::vector<float> raw(t.values.begin() + 240 * 117, t.values.begin() + 241 * 117);

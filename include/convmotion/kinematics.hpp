@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "convmotion/convmotion.hpp"  // convmotion::Error, which these functions throw
 #include "convmotion/export.h"
 
 namespace convmotion {
