@@ -93,7 +93,6 @@ Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int th
   if (threads < 0 || threads > kMaxThreads)
     throw Error("Forecaster: threads must be in [0, " + std::to_string(kMaxThreads) +
                 "] (0: one per hardware thread), got " + std::to_string(threads));
-  kernels::use_single_threaded_blas();
   const int threads_used = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
   const int lanes = lane_count(threads_used, max_batch);
   const int per_lane = std::min(kLaneChunk, (max_batch + lanes - 1) / lanes);

@@ -336,9 +336,6 @@ void fold_short_fc_into_fc1(Model::Impl* m) {
   const int64_t features = fc.in, hidden = fc.out, dec = half.out;
   if (features * dec >= features * hidden + hidden * dec) return;
   if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
-  // OpenBLAS's own threads, once woken, spin for a while after the call: on a small
-  // machine that would take cores from the first forecasts. The engine never needs them.
-  kernels::use_single_threaded_blas();
   const std::vector<double> b = unpack_f64(half.weight);
   m->short_fc1.in = fc.in;
   m->short_fc1.out = half.out;
@@ -362,7 +359,6 @@ void fold_long_fc_into_fc1(Model::Impl* m) {
   const int64_t features = fc.in, hidden = half.in, dec = half.out;
   if (features * dec >= features * fc.out + hidden * dec) return;
   if (features * hidden > kMaxFoldMultiplyAdds / dec) return;
-  kernels::use_single_threaded_blas();
   const std::vector<double> b = unpack_f64(half.weight);
   DenseLayer& f = m->long_fc1;
   f.in = fc.in;

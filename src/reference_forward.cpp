@@ -41,6 +41,7 @@ std::vector<float> encode(const ConvEncoder& enc, float slope, const float* x, s
 }  // namespace
 
 void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch, int horizon, float* raw_out) {
+  kernels::use_single_threaded_blas();  // this path alone runs on OpenBLAS (kernels.hpp)
   const Config& c = m.config;
   const Normalizer& norm = m.norm;
   const int D = c.input_dim;

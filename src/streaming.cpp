@@ -12,7 +12,6 @@ struct StreamingForecaster::State {
 
 StreamingForecaster::StreamingForecaster(std::shared_ptr<const Model> model) : model_(std::move(model)) {
   if (!model_) throw Error("StreamingForecaster: model is null");
-  kernels::use_single_threaded_blas();
   state_ = std::make_unique<State>(model_->impl());
 }
 

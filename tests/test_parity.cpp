@@ -9,6 +9,9 @@
 #include "safetensors.hpp"
 #include "testing.hpp"
 
+extern "C" int openblas_get_num_threads(void);
+extern "C" void openblas_set_num_threads(int);
+
 namespace convmotion {
 namespace {
 
@@ -258,6 +261,18 @@ TEST(Model, MultiplyAddsNeedAHorizonOfAtLeastOne) {
   const Fixture f = load_fixture("valid_d45");
   EXPECT_EQ(error_of([&] { (void)f.model->multiply_adds(0); }), "multiply_adds: horizon must be >= 1, got 0");
   EXPECT_GT(f.model->multiply_adds(1), 0);
+}
+
+// "No global state": the process's OpenBLAS thread count belongs to the application, which
+// may use OpenBLAS itself; loading, forecasting and streaming must leave it as it was.
+TEST(GlobalState, LoadingAndForecastingLeaveOpenBlasThreadCountAlone) {
+  openblas_set_num_threads(3);
+  const Fixture f = load_fixture("valid_d45");
+  Forecaster forecaster(f.model, 2, 2);
+  const size_t two = 2 * static_cast<size_t>(f.model->config().seed_length) * f.model->config().raw_dim;
+  forecaster.forecast(std::vector<float>(f.seeds.begin(), f.seeds.begin() + static_cast<ptrdiff_t>(two)), 2, 5);
+  StreamingForecaster stream(f.model);
+  EXPECT_EQ(openblas_get_num_threads(), 3);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include <cblas.h>
 
+#include <Eigen/Core>
 #include <mutex>
 
 #include "kernels/kernels.hpp"
@@ -11,7 +12,10 @@ void gemm(int m, int n, int k, const float* a, const float* b, float* c, bool ac
 }
 
 void gemm_f64(int m, int n, int k, const double* a, const double* b, double* c) {
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, n, k, 1.0, a, k, b, n, 0.0, c, n);
+  // Eigen, single-threaded (no OpenMP here): the load-time fold must not touch OpenBLAS's
+  // process-wide thread setting, which belongs to the application.
+  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::Map<Matrix>(c, m, n).noalias() = Eigen::Map<const Matrix>(a, m, k) * Eigen::Map<const Matrix>(b, k, n);
 }
 
 void use_single_threaded_blas() {

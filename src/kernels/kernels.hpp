@@ -39,12 +39,13 @@ void pack_conv_weight(const ConvShape& s, const float* torch_weight, float* pack
 // C[M x N] = A[M x K] * B[K x N] (+ C when accumulate), row-major, through cblas_sgemm.
 void gemm(int m, int n, int k, const float* a, const float* b, float* c, bool accumulate = false);
 
-// The same in double precision, for folding weight matrices together at load time.
+// The same in double precision, for folding weight matrices together at load time
+// (Eigen: it leaves OpenBLAS, and its process-wide thread count, alone).
 void gemm_f64(int m, int n, int k, const double* a, const double* b, double* c);
 
-// convmotion parallelizes over its own threads; OpenBLAS's threads would oversubscribe the
-// cores, so the first model load or Forecaster sets OpenBLAS to one thread (process-wide,
-// once).
+// Forecasts never call OpenBLAS (packed_gemm.hpp is the engine's GEMM). Only the plain
+// reference path of the tests (reference_forecast) does, and it sets OpenBLAS to one thread
+// first (process-wide, once), since its threads would spin beside the tests' own.
 void use_single_threaded_blas();
 
 // y[M x N] = leaky_relu(y + bias) with bias broadcast over rows; bias may be null.
