@@ -102,15 +102,25 @@ void report_error(const std::string& input, const convmotion::Config& cfg, const
   metric->prepare(cfg.raw_dim, cfg.seed_length + frames, frames);
   metric->set_ground_truth(gt.data());
   metric->errors(pred.data(), err.data());
-  std::string line = input + ": Euler error vs the true continuation:";
-  for (int f = 0; f < frames; ++f) {
-    const int ms = (f + 1) * cfg.frame_ms;
-    if (f + 1 != frames && ms != 80 && ms != 160 && ms != 320 && ms != 400 && ms != 560 && ms != 1000) continue;
-    char cell[48];
-    std::snprintf(cell, sizeof cell, " %d ms %.3f%s", ms, err[f], f + 1 == frames ? "" : ",");
-    line += cell;
-  }
-  std::cerr << line << "\n";
+  // The paper's baseline beside it, so that a number can be read: the last seed frame held.
+  std::vector<double> held(static_cast<size_t>(frames) * cfg.raw_dim), zero(frames);
+  for (int f = 0; f < frames; ++f)
+    std::copy(s.seed.end() - cfg.raw_dim, s.seed.end(), held.begin() + static_cast<ptrdiff_t>(f) * cfg.raw_dim);
+  metric->errors(held.data(), zero.data());
+  auto cells = [&](const std::vector<double>& e) {
+    std::string out;
+    for (int f = 0; f < frames; ++f) {
+      const int ms = (f + 1) * cfg.frame_ms;
+      if (f + 1 != frames && ms != 80 && ms != 160 && ms != 320 && ms != 400 && ms != 560 && ms != 1000) continue;
+      char cell[48];
+      std::snprintf(cell, sizeof cell, " %d ms %.3f%s", ms, e[static_cast<size_t>(f)], f + 1 == frames ? "" : ",");
+      out += cell;
+    }
+    return out;
+  };
+  std::cerr << input << ": Euler-angle error (radians, the paper's metric) vs the true continuation:" << cells(err)
+            << "\n"
+            << input << ": the same for zero-velocity (the last seed frame held):" << cells(zero) << "\n";
 }
 
 void run_predict(const PredictOptions& o) {

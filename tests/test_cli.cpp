@@ -175,6 +175,32 @@ TEST(CliPredict, SeveralInputsRunAsOneBatchIntoTheOutputDirectory) {
         << outputs[c];
 }
 
+// --continuation scores the forecast against the frames that follow the seed, beside the
+// zero-velocity baseline: with a continuation that holds the last seed frame, the baseline's
+// error is exactly 0 at every reported horizon, and the model's is not.
+TEST(CliPredict, ContinuationReportsTheErrorBesideZeroVelocity) {
+  const Fixture f = load_fixture("valid_d45");
+  const int raw = f.model->config().raw_dim, L = f.model->config().seed_length;
+  std::vector<float> rows(f.seed(0), f.seed(0) + static_cast<size_t>(L) * raw);
+  for (int i = 0; i < 10; ++i) rows.insert(rows.end(), f.seed(0) + (L - 1) * raw, f.seed(0) + L * raw);
+  TempDir dir;
+  testing::write_text(dir.path("motion.csv"), format_pose_csv(rows.data(), L + 10, raw));
+  const CommandResult r = motionpred("predict --model " + quote(f.path) + " -i " + quote(dir.path("motion.csv")) +
+                                     " --start 0 --continuation -H 10 -o " + quote(dir.path("out.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string m = dir.path("motion.csv");
+  EXPECT_NE(r.err.find(m + ": Euler-angle error (radians, the paper's metric) vs the true continuation: 80 ms "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find(m + ": the same for zero-velocity (the last seed frame held): 80 ms 0.000, 160 ms 0.000, "
+                           "320 ms 0.000, 400 ms 0.000\n"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("vs the true continuation: 80 ms 0.000, 160 ms 0.000, 320 ms 0.000, 400 ms 0.000"),
+            std::string::npos)
+      << r.err;
+}
+
 TEST(CliPredict, AcceptsTheDatasetFilesVariations) {
   const Fixture f = load_fixture("same_odd");
   const int S = f.model->config().seed_length, raw = f.model->config().raw_dim;
