@@ -41,6 +41,9 @@ foreach(kind LIBDIR INCLUDEDIR)
     set(CONVMOTION_PC_${kind} "\${prefix}/${CMAKE_INSTALL_${kind}}")
   endif()
 endforeach()
+# OpenBLAS's link flags as found here, not `Requires.private: openblas`: Debian's openblas.pc
+# lists -lgfortran for static links, and libgfortran's development files are not installed
+# with libopenblas-dev, so a static consumer would fail to link.
 list(JOIN OPENBLAS_LDFLAGS " " CONVMOTION_PC_LIBS_PRIVATE)
 string(APPEND CONVMOTION_PC_LIBS_PRIVATE " -pthread -lstdc++ -lm")
 configure_file(${PROJECT_SOURCE_DIR}/cmake/convmotion.pc.in ${PROJECT_BINARY_DIR}/convmotion.pc @ONLY)
