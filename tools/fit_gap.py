@@ -51,10 +51,20 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
-    model, _, _ = X.load(args.model)
+    if not os.path.isfile(args.model):
+        raise SystemExit(f"fit_gap.py: {args.model}: no such file")
+    model, norm, _ = X.load(args.model)
     model.eval()
+    for sub in ("train", os.path.join("test", "walking_extra"), os.path.join("train", "walking_extra")):
+        if not os.path.isdir(os.path.join(args.data, sub)):
+            raise SystemExit(f"fit_gap.py: {args.data}: no {sub}/ folder (give the cmu_mocap folder)")
     ds = D.load_train(args.data)
     st = ds.stats
+    # The windows are normalized with these statistics: they must be the model's own.
+    for k in ("mean", "std", "dims_to_use"):
+        a, b = np.asarray(getattr(norm, k), np.float64), np.asarray(getattr(st, k), np.float64)
+        if a.shape != b.shape or not np.allclose(a, b, rtol=1e-5, atol=1e-6):
+            raise SystemExit(f"fit_gap.py: {args.model}: norm.{k} differs from the statistics of {args.data}")
     sampler = ds.sampler(123)
     angles = np.nonzero(st.dims_to_use >= 6)[0]
     print("normalized MSE over 25 frames: all dims / angle dims")
