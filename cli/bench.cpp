@@ -298,24 +298,22 @@ Run add_bench(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("bench", "time forecasts: median and p99 latency per call, ms per sequence");
   sub->add_option("-m,--model", o->model, "format-v1 weights file")->required();
   sub->add_option("-b,--batch", o->batch, "sequences per forecast call")
-      ->check(CLI::Range(1, 1 << 16))
+      ->check(IntRange(1, 1 << 16))
       ->capture_default_str();
   CLI::Option* threads = sub->add_option("-t,--threads", o->threads, "worker threads (0: one per hardware thread)")
-                             ->check(CLI::Range(0, 1024))
+                             ->check(IntRange(0, 1024))
                              ->capture_default_str();
   sub->add_option("-H,--horizon", o->horizon, "frames per forecast")
-      ->check(CLI::Range(1, 1 << 20))
+      ->check(IntRange(1, 1 << 20))
       ->capture_default_str();
   sub->add_option("-n,--iterations", o->iterations, "timed calls (0: as many as fill --min-time)")
-      ->check(CLI::Range(0, 1 << 24))
+      ->check(IntRange(0, 1 << 24))
       ->capture_default_str();
   sub->add_option("--min-time", o->min_time, "seconds of timed calls when --iterations is 0")
       ->check(kFiniteNumber)
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
-  sub->add_option("-w,--warmup", o->warmup, "untimed calls first")
-      ->check(CLI::Range(0, 1 << 20))
-      ->capture_default_str();
+  sub->add_option("-w,--warmup", o->warmup, "untimed calls first")->check(IntRange(0, 1 << 20))->capture_default_str();
   sub->add_option("-i,--input", o->input,
                   "pose CSV to take seeds (or the stream) from, rows as they are; default: synthetic motion");
   CLI::Option* streaming =

@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,25 @@ Run add_info(CLI::App& app);
 Run add_bench(CLI::App& app);
 Run add_eval(CLI::App& app);
 Run add_render(CLI::App& app);
+
+// CLI::Range for an integer option that first says when the text is not an integer at all
+// (CLI::Range alone answers "Value 5x not in range 1 to 1048576").
+inline CLI::Validator IntRange(long long lo, long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        size_t used = 0;
+        long long v = 0;
+        try {
+          v = std::stoll(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != text.size()) return "must be an integer, got '" + text + "'";
+        if (v < lo || v > hi) return "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + text;
+        return std::string();
+      },
+      "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]");
+}
 
 // Throws unless `path` could be written: its folder exists and is a folder, it is not a
 // directory, not read-only, not a symbolic link to nothing, and not the same file as one of

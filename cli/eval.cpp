@@ -74,10 +74,10 @@ Run add_eval(CLI::App& app) {
   sub->add_option("--windows", o->windows,
                   "windows per action (the protocol draws 8; more continue the same random stream and add a 95% "
                   "confidence interval)")
-      ->check(CLI::Range(1, convmotion::eval::kMaxEvalWindows))
+      ->check(IntRange(1, convmotion::eval::kMaxEvalWindows))
       ->capture_default_str();
   sub->add_option("--threads", o->threads, "forecast threads (0: one per hardware thread)")
-      ->check(CLI::Range(0, 1024))
+      ->check(IntRange(0, 1024))
       ->capture_default_str();
   sub->add_option("--plot", o->plot,
                   "also draw error against horizon per action, zero-velocity dashed, into this .png or .svg");

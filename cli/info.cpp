@@ -74,7 +74,7 @@ Run add_info(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("info", "describe a weights file: config, parameters, tensors, cost");
   sub->add_option("-m,--model", o->model, "format-v1 weights file")->required();
   sub->add_option("-H,--horizon", o->horizon, "forecast length for the multiply-add count")
-      ->check(CLI::Range(1, 1 << 20))
+      ->check(IntRange(1, 1 << 20))
       ->capture_default_str();
   sub->add_flag("--json", o->json, "print one JSON object instead of text");
   return [o] { run_info(*o); };

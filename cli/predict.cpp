@@ -213,14 +213,12 @@ Run add_predict(CLI::App& app) {
   sub->add_option("-o,--output", o->output,
                   "forecast CSV (- for stdout); with several inputs a directory receiving <input stem>.forecast.csv")
       ->required();
-  sub->add_option("-H,--horizon", o->horizon, "frames to forecast")
-      ->check(CLI::Range(1, 1 << 20))
-      ->capture_default_str();
+  sub->add_option("-H,--horizon", o->horizon, "frames to forecast")->check(IntRange(1, 1 << 20))->capture_default_str();
   sub->add_option("--every", o->every, "take every N-th input row (the dataset files want 2)")
-      ->check(CLI::Range(1, 1 << 20))
+      ->check(IntRange(1, 1 << 20))
       ->capture_default_str();
   sub->add_option("--start", o->start, "first seed frame (after --every); default: the last seed_length frames")
-      ->check(CLI::Range(0, 1 << 30));
+      ->check(IntRange(0, 1 << 30));
   sub->add_flag("--continuation", o->continuation,
                 "the input's frames after the seed are the truth: report the forecast's error on stderr");
   sub->add_option("--truth", o->truth,

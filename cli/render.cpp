@@ -131,16 +131,16 @@ Run add_render(CLI::App& app) {
   sub->add_option("--truth", o->truth, "CSV of the frames that really follow the seed: drawn beneath the forecast");
   sub->add_flag("--continuation", o->continuation, "the truth is the input's own frames after the seed (with --start)");
   sub->add_option("--start", o->start, "first seed frame in the input (after --every); default: the last frames")
-      ->check(CLI::Range(0, 1 << 30));
-  sub->add_option("-H,--horizon", o->horizon, "frames to forecast")->check(CLI::Range(1, 10000))->capture_default_str();
+      ->check(IntRange(0, 1 << 30));
+  sub->add_option("-H,--horizon", o->horizon, "frames to forecast")->check(IntRange(1, 10000))->capture_default_str();
   sub->add_option("--every", o->every, "take every N-th input row (the dataset files want 2)")
-      ->check(CLI::Range(1, 1 << 20))
+      ->check(IntRange(1, 1 << 20))
       ->capture_default_str();
   sub->add_option("--frames", o->frames, "seed frames shown, ending at the last one")
-      ->check(CLI::Range(1, 1000))
+      ->check(IntRange(1, 1000))
       ->capture_default_str();
   sub->add_option("--step", o->step, "frames between shown frames (strip)")
-      ->check(CLI::Range(1, 1000))
+      ->check(IntRange(1, 1000))
       ->capture_default_str();
   sub->add_option("--skeleton", o->skeleton, "cmu or h36m (default: the model's config dataset)")
       ->check(CLI::IsMember({"cmu", "h36m"}));

@@ -760,12 +760,14 @@ TEST(EvalCli, H36mProtocolComesFromTheModelsDataset) {
 TEST(EvalCli, BadWindowsValueIsAUsageError) {
   Cli cli;
   REQUIRE_CLI(cli);
-  for (const char* n : {"0", "10001"}) {  // 10000 windows hold about 1 GB of forecasts
+  for (const char* n : {"0", "10001"}) {  // 10000 windows hold about 1.2 GB of forecasts
     const t::CommandResult r = cli.eval("--model " + kSmallModel + " --data . --windows " + n);
     EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_NE(r.err.find(std::string("--windows: Value ") + n + " not in range 1 to 10000"), std::string::npos)
-        << r.err;
+    EXPECT_NE(r.err.find(std::string("--windows: must be in [1, 10000], got ") + n), std::string::npos) << r.err;
   }
+  const t::CommandResult word = cli.eval("--model " + kSmallModel + " --data . --windows 8x");
+  EXPECT_EQ(word.exit_code, 2) << word.err;
+  EXPECT_NE(word.err.find("--windows: must be an integer, got '8x'"), std::string::npos) << word.err;
 }
 
 TEST(EvalLibrary, RefusesMoreWindowsThanItsLimitBeforeAnyWork) {
