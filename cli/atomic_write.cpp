@@ -30,10 +30,26 @@ struct Target {
   std::string path;       // the file to create or replace
   bool exists = false;    // a regular file is already there
   bool in_place = false;  // not a regular file: open and write, no temporary file
+  bool append = false;    // in place through a file-descriptor alias: at its end, as `>>`
   mode_t mode = 0;        // of the existing regular file
   dev_t dev = 0;
   ino_t ino = 0;
 };
+
+// Whether following `path`'s symbolic links passes through an open file descriptor
+// (/dev/stdout -> /proc/self/fd/1, /dev/fd/N): writing there means writing to what the
+// caller opened (a pipe, or a file the shell redirected to), never replacing a file.
+bool is_descriptor_alias(std::string path) {
+  for (int hop = 0; hop < 40; ++hop) {
+    if (path.rfind("/proc/", 0) == 0 || path.rfind("/dev/fd/", 0) == 0) return true;
+    char link[PATH_MAX];
+    const ssize_t n = ::readlink(path.c_str(), link, sizeof link - 1);
+    if (n < 0) return false;
+    link[n] = '\0';
+    path = link[0] == '/' ? std::string(link) : folder_of(path) + "/" + link;
+  }
+  return false;
+}
 
 Target resolve(const std::string& path) {
   Target t;
@@ -47,6 +63,13 @@ Target resolve(const std::string& path) {
       if (::stat(path.c_str(), &st) != 0)
         throw convmotion::Error(path + ": is a symbolic link to a missing file (" + errno_text() +
                                 "): give the file it should point to");
+      if (is_descriptor_alias(path) || !S_ISREG(st.st_mode)) {
+        t.in_place = true;  // written through the link itself, as the shell would
+        t.append = is_descriptor_alias(path);
+        t.dev = st.st_dev;
+        t.ino = st.st_ino;
+        return t;
+      }
       char real[PATH_MAX];
       if (::realpath(path.c_str(), real) == nullptr)
         throw convmotion::Error(path + ": cannot resolve the symbolic link: " + errno_text());
@@ -112,7 +135,7 @@ std::string write_temp(const std::string& path, const Target& t, const std::stri
 }
 
 void write_in_place(const std::string& path, const Target& t, const std::string& content) {
-  const int fd = ::open(t.path.c_str(), O_WRONLY | O_CLOEXEC);
+  const int fd = ::open(t.path.c_str(), O_WRONLY | O_CLOEXEC | (t.append ? O_APPEND : 0));
   if (fd < 0) throw convmotion::Error(path + ": cannot write the output file: " + errno_text());
   write_all(fd, content, path, "");
   if (::close(fd) != 0) throw convmotion::Error(path + ": write failed: " + errno_text());
@@ -136,6 +159,10 @@ void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& 
   // to a temporary file before any is renamed into place.
   std::vector<Target> targets;
   for (const auto& [path, content] : files) targets.push_back(path == "-" ? Target{} : resolve(path));
+  // FIFOs and devices first, before any temporary file exists: a reader that goes away
+  // (EPIPE; motionpred ignores SIGPIPE) or a Ctrl-C while one blocks leaves nothing behind.
+  for (size_t i = 0; i < files.size(); ++i)
+    if (files[i].first != "-" && targets[i].in_place) write_in_place(files[i].first, targets[i], files[i].second);
   std::vector<std::string> temps(files.size());
   try {
     for (size_t i = 0; i < files.size(); ++i)
@@ -153,7 +180,7 @@ void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& 
         std::cout << content << std::flush;
         if (!std::cout) throw convmotion::Error("stdout: write failed");
       } else if (targets[i].in_place) {
-        write_in_place(path, targets[i], content);
+        continue;  // written above
       } else if (std::rename(temps[i].c_str(), targets[i].path.c_str()) != 0) {
         throw convmotion::Error(path + ": cannot write the output file: " + errno_text());
       }

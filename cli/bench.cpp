@@ -183,9 +183,10 @@ void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ord
 
 // CLI11's Range lets NaN through (every comparison with it is false).
 const CLI::Validator kFiniteNumber(
-    [](std::string& text) {
+    [](std::string& text) -> std::string {
       char* end = nullptr;
       const double v = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0') return "must be a number, got '" + text + "'";
       return std::isfinite(v) ? std::string() : "must be a finite number, got " + text;
     },
     "FINITE");

@@ -25,13 +25,16 @@ inline CLI::Validator IntRange(long long lo, long long hi) {
       [lo, hi](std::string& text) -> std::string {
         size_t used = 0;
         long long v = 0;
+        const std::string range = "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + text;
         try {
           v = std::stoll(text, &used);
+        } catch (const std::out_of_range&) {
+          return range;  // an integer, beyond even long long
         } catch (const std::exception&) {
           used = 0;
         }
         if (used == 0 || used != text.size()) return "must be an integer, got '" + text + "'";
-        if (v < lo || v > hi) return "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + text;
+        if (v < lo || v > hi) return range;
         return std::string();
       },
       "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]");

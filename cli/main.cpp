@@ -1,4 +1,5 @@
 // motionpred: forecasts human motion with a convmotion weights file.
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <new>
@@ -9,6 +10,9 @@
 #include "kernels/packed_gemm.hpp"
 
 int main(int argc, char** argv) {
+  // A reader that closes a pipe or FIFO early makes write() fail with EPIPE, which the
+  // writers report and clean up after, instead of killing the process mid-way.
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App app{"motionpred: forecast human motion with a ConvSeq2Seq model (format-v1 weights)"};
   app.require_subcommand(1);
   // The GEMM body is named because figures (and bug reports) differ between CPUs.

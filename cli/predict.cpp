@@ -131,6 +131,7 @@ void run_predict(const PredictOptions& o) {
   // Where each forecast goes, decided (and checked) before any work is done.
   std::vector<std::string> outputs;
   std::vector<std::string> read = o.inputs;  // no output may overwrite one of these
+  read.push_back(o.model);
   if (!o.truth.empty()) read.push_back(o.truth);
   if (batch == 1) {
     if (is_directory(o.output)) throw convmotion::Error(o.output + ": is a directory (give a file name or -)");

@@ -159,7 +159,7 @@ int64_t EncoderCache::bytes_for(const ConvEncoder& enc, int max_batch, int max_w
   // The constructor's sizes, in the same order.
   const EncoderPlan plan = make_encoder_plan(enc);
   const int64_t batch = max_batch, windows = max_windows;
-  int64_t floats = 0, zeros = 0, table_rows = 0;
+  int64_t floats = 0, zeros = 0, table_rows = 0, keys = 0, work = 0;
   int kernel_t = 1, widest = 1;
   for (int l = 0; l < 3; ++l) {
     const kernels::ConvShape& s = enc.conv[l];
@@ -168,6 +168,8 @@ int64_t EncoderCache::bytes_for(const ConvEncoder& enc, int max_batch, int max_w
     const int64_t persistent = int64_t{enc.frames} + 2 * int64_t{plan.period[l]} + windows + 1;
     const int64_t ephemeral = int64_t{plan.max_offset[l]} - plan.min_offset[l] + 1 + windows + 1;
     floats += (persistent + ephemeral) * batch * row_floats + windows * plan.edge_rows[l] * batch * row_floats;
+    keys += persistent + ephemeral;
+    work = std::max(work, windows * s.out_t);
     const RowPadding in_pad = row_padding(s);
     zeros = std::max(zeros, int64_t{in_pad.before + s.in_w + in_pad.after} * s.in_c);
     kernel_t = std::max(kernel_t, s.kernel_t);
@@ -176,7 +178,8 @@ int64_t EncoderCache::bytes_for(const ConvEncoder& enc, int max_batch, int max_w
   }
   table_rows = std::max<int64_t>(table_rows, widest);
   const int64_t tables = table_rows * kernel_t + table_rows + windows * batch * enc.conv[2].out_t + windows * batch;
-  return (floats + zeros) * static_cast<int64_t>(sizeof(float)) + tables * static_cast<int64_t>(sizeof(float*));
+  return (floats + zeros) * static_cast<int64_t>(sizeof(float)) + tables * static_cast<int64_t>(sizeof(float*)) +
+         keys * static_cast<int64_t>(sizeof(int64_t)) + 3 * work * static_cast<int64_t>(sizeof(Work));
 }
 
 void EncoderCache::forget_all() {
@@ -190,11 +193,17 @@ void EncoderCache::forget_predictions() {
   for (int l = 0; l < 3; ++l) std::fill(ephemeral_[l].key.begin(), ephemeral_[l].key.end(), -1);
 }
 
+// Every buffer the constructor allocates: row data, the rings' keys, the work lists, the
+// GEMM row tables (what bytes_for counts from the config alone).
 size_t EncoderCache::bytes() const {
-  size_t n = zeros_.size();
-  for (int l = 0; l < 3; ++l) n += persistent_[l].data.size() + ephemeral_[l].data.size() + edges_[l].size();
+  size_t n = zeros_.size(), keys = 0, work = 0;
+  for (int l = 0; l < 3; ++l) {
+    n += persistent_[l].data.size() + ephemeral_[l].data.size() + edges_[l].size();
+    keys += persistent_[l].key.size() + ephemeral_[l].key.size();
+    work += work_[l].capacity();
+  }
   const size_t tables = a_table_.size() + c_table_.size() + fc_table_.size() + out_table_.size();
-  return n * sizeof(float) + tables * sizeof(float*);
+  return n * sizeof(float) + tables * sizeof(float*) + keys * sizeof(int64_t) + work * sizeof(Work);
 }
 
 const float* EncoderCache::row_of(int layer, const int64_t* starts, int window, int row, int b) const {
@@ -349,13 +358,15 @@ ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPo
   decoder_base_.resize(b * c.decoder_hidden);
   decoder_h_.resize(block_ * b * c.decoder_hidden);
   x_hat_.resize(block_ * b * c.input_dim);
+  decoder_h_rows_.reserve(block_ * b);  // exactly: bytes_for counts this many
   for (size_t i = 0; i < block_ * b; ++i) decoder_h_rows_.push_back(decoder_h_.data() + i * c.decoder_hidden);
   starts_.resize(static_cast<size_t>(block_));
 }
 
 size_t ForecastEngine::bytes() const {
   return frames_.bytes() + long_.bytes() + short_.bytes() +
-         (z_long_.size() + z_short_.size() + decoder_base_.size() + decoder_h_.size() + x_hat_.size()) * sizeof(float);
+         (z_long_.size() + z_short_.size() + decoder_base_.size() + decoder_h_.size() + x_hat_.size()) * sizeof(float) +
+         decoder_h_rows_.capacity() * sizeof(float*) + starts_.capacity() * sizeof(int64_t);
 }
 
 int64_t ForecastEngine::bytes_for(const Model::Impl& model, int max_batch) {
@@ -370,6 +381,7 @@ int64_t ForecastEngine::bytes_for(const Model::Impl& model, int max_batch) {
                           block * batch * c.hidden + batch * c.decoder_hidden + block * batch * c.decoder_hidden +
                           block * batch * c.input_dim;
   return (frames + vectors) * static_cast<int64_t>(sizeof(float)) +
+         block * batch * static_cast<int64_t>(sizeof(float*)) + block * static_cast<int64_t>(sizeof(int64_t)) +
          EncoderCache::bytes_for(model.long_encoder, max_batch, 1) +
          EncoderCache::bytes_for(model.short_encoder, max_batch, static_cast<int>(block));
 }

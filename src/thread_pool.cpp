@@ -42,6 +42,9 @@ WorkerPool::WorkerPool(int threads) : shares_(std::make_unique<Share[]>(static_c
       stop_workers();
       throw Error("cannot start worker thread " + std::to_string(k) + " of " + std::to_string(threads - 1) + ": " +
                   e.what());
+    } catch (...) {  // std::bad_alloc for the thread's state: the same clean-up, then on its way
+      stop_workers();
+      throw;
     }
   }
 }

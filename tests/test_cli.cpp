@@ -493,6 +493,48 @@ TEST_F(CliBadInput, AnOutputThatIsAnInputIsRefusedBeforeAnyWork) {
   EXPECT_EQ(testing::read_text(dir_.path("a.forecast.csv")), seed_text());
 }
 
+// /dev/stdout is the descriptor the caller opened: a pipe is written into, and a file the
+// shell opened for appending is appended to, never replaced. The model is an input too.
+TEST_F(CliBadInput, DevStdoutIsWrittenThroughAndTheModelIsNeverAnOutput) {
+  const std::string seed = dir_.path("seed.csv");
+  testing::write_text(seed, seed_text());
+  const std::string predict = "timeout -k 5 60 " + quote(testing::motionpred_path()) + " predict -q -H 3 --model " +
+                              quote(f_.path) + " --input " + quote(seed) + " --output /dev/stdout";
+  // In braces: run_command's own redirections (stdin from /dev/null) then apply to the group.
+  const CommandResult piped = testing::run_command("{ " + predict + " | wc -l; }");
+  ASSERT_EQ(piped.exit_code, 0) << piped.err;
+  EXPECT_EQ(piped.out, "3\n") << piped.err;
+  testing::write_text(dir_.path("log.txt"), "HEADER\n");
+  const CommandResult appended = testing::run_command("{ " + predict + " >> " + quote(dir_.path("log.txt")) + "; }");
+  ASSERT_EQ(appended.exit_code, 0) << appended.err;
+  const std::string log = testing::read_text(dir_.path("log.txt"));
+  EXPECT_EQ(log.rfind("HEADER\n", 0), 0u) << log;
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 4) << log;
+
+  const std::string model_copy = dir_.path("m.safetensors");
+  std::filesystem::copy_file(f_.path, model_copy);
+  expect_one_line_error(
+      motionpred("predict --model " + quote(model_copy) + " --input " + quote(seed) + " --output " + quote(model_copy)),
+      {model_copy + ": is the input " + model_copy});
+  EXPECT_EQ(std::filesystem::file_size(model_copy), std::filesystem::file_size(f_.path));
+}
+
+// A FIFO whose reader goes away early: one line, exit 1, and no temporary file left.
+TEST_F(CliBadInput, AFifoWhoseReaderLeavesEarlyLeavesNoTemporaryFile) {
+  TempDir out;
+  testing::write_text(dir_.path("a.csv"), seed_text());
+  testing::write_text(dir_.path("b.csv"), seed_text());
+  ASSERT_EQ(testing::run_command("mkfifo " + quote(out.path("a.forecast.csv"))).exit_code, 0);
+  const CommandResult r =
+      testing::run_command("{ head -c 10 " + quote(out.path("a.forecast.csv")) + " > /dev/null & timeout -k 5 60 " +
+                           quote(testing::motionpred_path()) + " predict -q -H 1000 --model " + quote(f_.path) +
+                           " --input " + quote(dir_.path("a.csv")) + " --input " + quote(dir_.path("b.csv")) +
+                           " --output " + quote(out.dir()) + "; s=$?; wait; exit $s; }");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(out.path("a.forecast.csv") + ": write failed: Broken pipe"), std::string::npos) << r.err;
+  EXPECT_EQ(dir_entries(out.dir()), (std::vector<std::string>{"a.forecast.csv"}));  // the FIFO, nothing else
+}
+
 // Every output of a batch is checked before any work, so none is written when one cannot be.
 TEST_F(CliBadInput, ABatchWithOneUnwritableOutputWritesNone) {
   TempDir out;

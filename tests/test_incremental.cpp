@@ -1,6 +1,7 @@
 // The incremental engine (row reuse, blocks of windows, streaming) against the plain
 // forward pass that encodes every window from scratch.
 #include <gtest/gtest.h>
+#include <malloc.h>
 #include <sys/resource.h>
 
 #include <atomic>
@@ -337,6 +338,34 @@ TEST(WorkerPool, RunsEveryPartOnceEvenRightAfterStarting) {
     }
   }
 }
+
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)  // they replace malloc
+// bytes() (and so bytes_for, which tests elsewhere pin to it) is what the heap really gives
+// the engine: with one-float rows (time strides of 64) the rings' keys outweigh their data,
+// which a count of the data alone missed by 3x.
+TEST(Incremental, ScratchCountIsWhatTheHeapGives) {
+  testing::TempDir dir;
+  nlohmann::json tiny = testing::small_config();
+  tiny["raw_dim"] = tiny["input_dim"] = 1;
+  tiny["kernel"] = {1, 1};
+  tiny["stride"] = {64, 1};
+  tiny["channels"] = {1, 1, 1};
+  tiny["hidden"] = tiny["decoder_hidden"] = 1;
+  for (const nlohmann::json& config : {tiny, cmu_geometry_config()}) {
+    const auto model = load_json_model(config, dir);
+    for (int max_batch : {1, 8}) {
+      const struct mallinfo2 before = mallinfo2();
+      auto engine = std::make_unique<ForecastEngine>(model->impl(), max_batch);
+      const struct mallinfo2 after = mallinfo2();
+      const double heap = static_cast<double>((after.uordblks + after.hblkhd) - (before.uordblks + before.hblkhd));
+      const double counted = static_cast<double>(engine->bytes());
+      // Within 5 % plus allocator slack: the heap also reuses what the constructor's
+      // temporaries freed, and adds a header to every block.
+      EXPECT_NEAR(heap, counted, 0.05 * counted + 16384) << config.dump() << " max_batch " << max_batch;
+    }
+  }
+}
+#endif
 
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)  // they reserve address space
 // With the address space capped a little above what the process maps, thread stacks run out

@@ -257,6 +257,8 @@ TEST(RenderSvg, TextIsEscapedIntoWellFormedUtf8) {
   EXPECT_EQ(xml_escape("\xed\xa0\x80"), fffd + fffd + fffd);             // a surrogate
   EXPECT_EQ(xml_escape("\xf4\x90\x80\x80"), fffd + fffd + fffd + fffd);  // past U+10FFFF
   EXPECT_EQ(xml_escape("tab\tok\x01\x1f"), "tab\tok");
+  EXPECT_EQ(xml_escape("\xef\xbf\xbe\xef\xbf\xbf\xef\xbf\xbd"),
+            fffd + fffd + fffd + fffd + fffd + fffd + fffd);  // U+FFFE, U+FFFF
 }
 
 TEST(RenderStrip, RejectsMismatchedClips) {

@@ -225,8 +225,11 @@ def main(argv=None):
         return 1
     try:
         save(a.output, model, norm, cfg)  # checked, written, read back, renamed into place
-    except (ValueError, OSError) as e:
+    except ValueError as e:  # what the checkpoint holds
         print(f"export.py: {a.checkpoint}: {e}", file=sys.stderr)
+        return 1
+    except OSError as e:  # writing the output
+        print(f"export.py: {a.output}: {e.strerror or e}", file=sys.stderr)
         return 1
     n = sum(p.numel() for p in model.parameters())
     print(f"wrote {a.output}: {cfg.dataset}, padding {cfg.padding}, D={cfg.input_dim}, "

@@ -300,7 +300,7 @@ def test_an_out_folder_holding_a_run_is_not_overwritten_and_bad_flags_are_usage_
     before = (tmp_path / "run" / "latest.pt").read_bytes()
     with pytest.raises(SystemExit) as e:
         train.main(_run_args(data, tmp_path / "run", 2, "--seed", "5", ema=False))
-    assert str(e.value).startswith(f"train.py: {tmp_path / 'run'} already holds a run (latest.pt, best.pt, train.log)")
+    assert str(e.value).startswith(f"train.py: {tmp_path / 'run'} already holds a run (latest.pt, best.pt, status.json)")
     assert (tmp_path / "run" / "latest.pt").read_bytes() == before
     train.main(_run_args(data, tmp_path / "run", 2, "--force", ema=False))  # asked for: replaced
     # --resume of a folder without a checkpoint: one line, and nothing created.
@@ -358,3 +358,21 @@ def test_ctrl_c_stops_at_a_step_boundary_with_latest_saved(tmp_path):
     assert ck["step"] >= 3
     assert f"stopped by SIGINT at step {ck['step']}" in log.read_text()
     assert not (out / "latest.pt.tmp").exists()
+
+
+def test_a_failed_start_does_not_block_its_retry_and_force_starts_clean(tmp_path):
+    import signal
+
+    import pytest
+
+    data = _synthetic_cmu_root(tmp_path / "data")
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit):
+        train.main(_run_args(data, out, 2, "--speeds", "abc", ema=False))  # fails after train.log exists
+    train.main(_run_args(data, out, 2))  # the retry is not refused; --ema 0.9 writes best_ema.pt
+    assert (out / "best_ema.pt").exists()
+    train.main(_run_args(data, out, 2, "--force", ema=False))
+    assert not (out / "best_ema.pt").exists()  # the old run's average is not left beside the new run
+    assert (out / "train.log").read_text().count("start:") == 1
+    assert len(list(out.glob("train.log.*"))) == 2  # the earlier logs, kept aside
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the caller's handlers are back

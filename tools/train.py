@@ -294,6 +294,16 @@ def resolve_device(name: str) -> torch.device:
 
 
 def main(argv=None):
+    """Runs training; the SIGINT/SIGTERM handlers it installs are the caller's again after."""
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return _main(argv)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv=None):
     args = parse(argv)
     torch.set_num_threads(args.threads)
     dev = resolve_device(args.device)
@@ -301,11 +311,19 @@ def main(argv=None):
         torch.backends.cudnn.benchmark = False
         torch.backends.cudnn.deterministic = True
     latest = os.path.join(args.out, "latest.pt")
-    if not args.bench and not args.resume and not args.force:
-        held = [n for n in ("latest.pt", "best.pt", "train.log") if os.path.exists(os.path.join(args.out, n))]
-        if held:  # a second run would replace the first's checkpoints and mix the two logs
+    run_files = ("latest.pt", "best.pt", "best_ema.pt", "status.json")
+    if not args.bench and not args.resume:
+        held = [n for n in run_files if os.path.exists(os.path.join(args.out, n))]
+        if held and not args.force:  # a second run would replace the first's checkpoints
             raise SystemExit(f"train.py: {args.out} already holds a run ({', '.join(held)}): "
                              f"--resume continues it, --force replaces it, or give another --out")
+        # A new run starts clean: --force removes the old run's files (its log is kept aside),
+        # and a log without checkpoints (a start that failed) is kept aside likewise.
+        for n in held:
+            os.remove(os.path.join(args.out, n))
+        old_log = os.path.join(args.out, "train.log")
+        if os.path.exists(old_log):
+            os.replace(old_log, os.path.join(args.out, time.strftime("train.log.%Y%m%d-%H%M%S")))
     if args.resume:
         ck = read_checkpoint(latest, "--resume:")  # before anything is written
     if not args.bench:
@@ -470,8 +488,10 @@ def main(argv=None):
     stop = []
 
     def request_stop(signum, _frame):
-        if stop:
-            raise KeyboardInterrupt
+        if stop:  # the second signal: at once
+            if signum == signal.SIGINT:
+                raise KeyboardInterrupt
+            raise SystemExit(128 + signum)
         stop.append(signal.Signals(signum).name)
         print(f"train.py: {stop[0]}: stopping after this step (again to stop at once)", file=sys.stderr, flush=True)
 

@@ -87,6 +87,8 @@ size_t utf8_sequence(const std::string& text, size_t i) {
   if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
   for (size_t k = 2; k < n; ++k)
     if (byte(i + k) < 0x80 || byte(i + k) > 0xbf) return 0;
+  // U+FFFE and U+FFFF are well-formed UTF-8 but not XML 1.0 characters.
+  if (n == 3 && b0 == 0xef && byte(i + 1) == 0xbf && byte(i + 2) >= 0xbe) return 0;
   return n;
 }
 
