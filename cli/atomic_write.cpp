@@ -63,9 +63,10 @@ Target resolve(const std::string& path) {
       if (::stat(path.c_str(), &st) != 0)
         throw convmotion::Error(path + ": is a symbolic link to a missing file (" + errno_text() +
                                 "): give the file it should point to");
-      if (is_descriptor_alias(path) || !S_ISREG(st.st_mode)) {
+      const bool alias = is_descriptor_alias(path);
+      if (alias || !S_ISREG(st.st_mode)) {
         t.in_place = true;  // written through the link itself, as the shell would
-        t.append = is_descriptor_alias(path);
+        t.append = alias;
         t.dev = st.st_dev;
         t.ino = st.st_ino;
         return t;

@@ -33,6 +33,14 @@ inline std::string printable(std::string_view s, size_t max = 64) {
   return out;
 }
 
+// Whether `s` holds a byte that would break a one-line message or move a terminal's cursor
+// (below 0x20, or DEL): names the CLI prints must be free of them.
+inline bool has_control_byte(std::string_view s) {
+  for (char ch : s)
+    if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) return true;
+  return false;
+}
+
 struct JsonShapeLimits {
   size_t max_depth;        // containers nested inside each other; 1 = one flat object
   size_t max_object_keys;  // keys in any one object

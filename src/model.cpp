@@ -130,8 +130,7 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
     if (!name.is_string()) fail(path, "config.classes must hold strings, got " + printable(name.dump()));
     const std::string& n = name.get_ref<const std::string&>();
     // Class names end up on the CLI's one-line messages.
-    if (n.size() > kMaxClassName ||
-        std::any_of(n.begin(), n.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; }))
+    if (n.size() > kMaxClassName || has_control_byte(n))
       fail(path, "config.classes entry \"" + printable(n) + "\" must be at most " + std::to_string(kMaxClassName) +
                      " bytes without control characters");
     // A class is reported by its name: an empty or repeated one would name nothing.
@@ -145,9 +144,7 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
   c.frame_ms = require_int(path, j, "frame_ms", 1, 1 << 20);
   c.dataset = require_string(path, j, "dataset");
   // Printed by motionpred info and quoted in eval's and render's one-line errors.
-  if (c.dataset.size() > kMaxClassName || std::any_of(c.dataset.begin(), c.dataset.end(), [](char ch) {
-        return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f;
-      }))
+  if (c.dataset.size() > kMaxClassName || has_control_byte(c.dataset))
     fail(path, "config.dataset \"" + printable(c.dataset) + "\" must be at most " + std::to_string(kMaxClassName) +
                    " bytes without control characters");
 

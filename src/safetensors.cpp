@@ -132,9 +132,7 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
     }
     const std::string where = "tensor '" + printable(name) + "'";
     // Names are printed (motionpred info) and quoted in one-line errors.
-    if (std::any_of(name.begin(), name.end(),
-                    [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; }))
-      fail(path, where + ": the name holds a control character");
+    if (has_control_byte(name)) fail(path, where + ": the name holds a control character");
     if (!v.is_object()) fail(path, where + ": entry must be an object");
     if (!v.contains("dtype") || !v["dtype"].is_string()) fail(path, where + ": missing string 'dtype'");
     if (!v.contains("shape") || !v["shape"].is_array()) fail(path, where + ": missing array 'shape'");

@@ -345,13 +345,7 @@ TEST(WorkerPool, RunsEveryPartOnceEvenRightAfterStarting) {
 // which a count of the data alone missed by 3x.
 TEST(Incremental, ScratchCountIsWhatTheHeapGives) {
   testing::TempDir dir;
-  nlohmann::json tiny = testing::small_config();
-  tiny["raw_dim"] = tiny["input_dim"] = 1;
-  tiny["kernel"] = {1, 1};
-  tiny["stride"] = {64, 1};
-  tiny["channels"] = {1, 1, 1};
-  tiny["hidden"] = tiny["decoder_hidden"] = 1;
-  for (const nlohmann::json& config : {tiny, cmu_geometry_config()}) {
+  for (const nlohmann::json& config : {testing::strided_rings_config(1), cmu_geometry_config()}) {
     const auto model = load_json_model(config, dir);
     for (int max_batch : {1, 8}) {
       const struct mallinfo2 before = mallinfo2();

@@ -712,17 +712,11 @@ TEST_F(Loader, ConfigWhoseScratchMemoryIsAbsurd) {
 // A file of a few KB whose time strides (64 per layer, kernel 1) make the incremental engine's
 // row rings 2 x 64^3 rows long: refused at load, not when a Forecaster would allocate them.
 TEST_F(Loader, ConfigWhoseIncrementalRowCachesAreAbsurd) {
-  json c = testing::small_config();
-  c["raw_dim"] = c["input_dim"] = 1;
-  c["kernel"] = {1, 1};
-  c["stride"] = {64, 1};
-  c["channels"] = {1, 1, 65536};
-  c["hidden"] = c["decoder_hidden"] = 1;
-  const std::string path = write(testing::random_model(c, 7));
+  const std::string path = write(testing::random_model(testing::strided_rings_config(65536), 7));
   expect_rejected(path, {"config: forecasting one sequence would need ",
                          " MiB of scratch (the incremental engine's conv row caches), over the limit of 64 MiB"});
-  c["channels"] = {1, 1, 4};  // the same rings, 4 floats a row: 16 MiB in all, under the limit
-  EXPECT_NO_THROW(Model::load(write(testing::random_model(c, 7))));
+  // The same rings, 4 floats a row: 16 MiB in all, under the limit.
+  EXPECT_NO_THROW(Model::load(write(testing::random_model(testing::strided_rings_config(4), 7))));
 }
 
 // ---- the data ----

@@ -189,13 +189,8 @@ TEST(Forecaster, BoundsItsScratchBeforeAllocating) {
   // Rings of 2 x 64^3 conv rows (time strides of 64) of 4 floats: 16 MiB for one sequence,
   // which Model::load accepts; 1024 lanes of 8 sequences would need 128 GiB.
   testing::TempDir dir;
-  nlohmann::json c = testing::small_config();
-  c["raw_dim"] = c["input_dim"] = 1;
-  c["kernel"] = {1, 1};
-  c["stride"] = {64, 1};
-  c["channels"] = {1, 1, 4};
-  c["hidden"] = c["decoder_hidden"] = 1;
-  testing::write_bytes(dir.path("m.safetensors"), testing::serialize(testing::random_model(c, 7)));
+  testing::write_bytes(dir.path("m.safetensors"),
+                       testing::serialize(testing::random_model(testing::strided_rings_config(4), 7)));
   const auto model = Model::load(dir.path("m.safetensors"));
   const std::string msg = error_of([&] { Forecaster(model, 1 << 30, 1024); });
   EXPECT_NE(msg.find("Forecaster: 1024 worker lanes (max_batch 1073741824, threads 1024) would need"),

@@ -50,6 +50,16 @@ nlohmann::json small_config(bool same) {
           {"dataset", "test"}};
 }
 
+nlohmann::json strided_rings_config(int last_channels) {
+  nlohmann::json c = small_config(false);
+  c["raw_dim"] = c["input_dim"] = 1;
+  c["kernel"] = {1, 1};
+  c["stride"] = {64, 1};
+  c["channels"] = {1, 1, last_channels};
+  c["hidden"] = c["decoder_hidden"] = 1;
+  return c;
+}
+
 std::vector<float> random_floats(size_t n, uint32_t seed, float lo, float hi) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(lo, hi);

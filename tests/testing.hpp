@@ -27,6 +27,10 @@ RawTensor i64_tensor(std::vector<int64_t> shape, const std::vector<int64_t>& val
 
 // The config of a small valid model (valid padding unless `same`).
 nlohmann::json small_config(bool same = false);
+// small_config with one raw dim, kernel 1 x 1 and time strides of 64: the incremental
+// engine's row rings are then 2 x 64^3 rows long, rows of the last layer `last_channels`
+// floats (the other layers one), so the scratch size is set by the channels alone.
+nlohmann::json strided_rings_config(int last_channels);
 // A complete, valid format-v1 model for `config` with random weights (deterministic in `seed`).
 // Weights are uniform in +-(a per-layer scale) x `gain`; gain 1 keeps a forecast of a few
 // dozen frames bounded for small channel counts, wider models want less.

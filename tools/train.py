@@ -273,13 +273,20 @@ def parse(argv=None):
     return a
 
 
+def check_same_norm(src_norm, norm, path, data_root):
+    """A fine-tune's starting weights must have seen inputs normalized as this data's are.
+    src_norm: a Normalization or a checkpoint's {"mean", "std", "dims_to_use"} dict."""
+    for k in ("mean", "std", "dims_to_use"):
+        a = np.asarray(src_norm[k] if isinstance(src_norm, dict) else getattr(src_norm, k), np.float64)
+        b = np.asarray(norm[k], np.float64)
+        if a.shape != b.shape or not np.allclose(a, b, rtol=1e-5, atol=1e-6):
+            raise SystemExit(f"train.py: {path}: norm.{k} differs from the statistics of the data in {data_root}")
+
+
 def load_format_v1_weights(model, path, norm, data_root):
     """Copies a format-v1 file's weights into `model`; its normalization must be `norm`."""
     src_model, src_norm, _ = X.load(path)
-    for k in ("mean", "std", "dims_to_use"):
-        a, b = np.asarray(getattr(src_norm, k), np.float64), np.asarray(norm[k], np.float64)
-        if a.shape != b.shape or not np.allclose(a, b, rtol=1e-5, atol=1e-6):
-            raise SystemExit(f"train.py: {path}: norm.{k} differs from the statistics of the data in {data_root}")
+    check_same_norm(src_norm, norm, path, data_root)
     model.load_state_dict(src_model.state_dict())
 
 
@@ -426,13 +433,8 @@ def _main(argv=None):
         log(f"fine-tune from {args.init_from} (weights only; fresh optimizer state)")
     elif args.init_from:
         src = read_checkpoint(args.init_from, "--init-from")
-        src_norm = src.get("norm")
-        if src_norm is not None:  # the same check as for a format-v1 file
-            for k in ("mean", "std", "dims_to_use"):
-                a, b = np.asarray(src_norm[k], np.float64), np.asarray(norm[k], np.float64)
-                if a.shape != b.shape or not np.allclose(a, b, rtol=1e-5, atol=1e-6):
-                    raise SystemExit(f"train.py: {args.init_from}: norm.{k} differs from the statistics of the "
-                                     f"data in {args.data}")
+        if src.get("norm") is not None:
+            check_same_norm(src["norm"], norm, args.init_from, args.data)
         model.load_state_dict(src["model"])
         # best_ema.pt holds averaged weights only: Adam (and the discriminator) start fresh.
         fresh = "optimizer" not in src
