@@ -313,7 +313,9 @@ def test_an_out_folder_holding_a_run_is_not_overwritten_and_bad_flags_are_usage_
     with pytest.raises(SystemExit) as e:
         train.main(_run_args(data, tmp_path / "torn", 2, "--resume", ema=False))
     assert "latest.pt: not a readable checkpoint" in str(e.value) and "\n" not in str(e.value)
-    for flag, value in (("--ema", "1.5"), ("--val-every", "0"), ("--log-every", "0")):
+    for flag, value in (("--ema", "1.5"), ("--val-every", "0"), ("--log-every", "0"), ("--lr", "0"), ("--lr", "nan"),
+                        ("--lr", "inf"), ("--eta", "1.5"), ("--eta", "-0.1"), ("--l2", "-1"), ("--decay", "0"),
+                        ("--decay-every", "0"), ("--adv-weight", "-0.01"), ("--cls-weight", "nan")):
         with pytest.raises(SystemExit) as e:
             train.parse(["--out", str(tmp_path / "x"), flag, value])
         assert e.value.code == 2, flag

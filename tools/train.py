@@ -260,7 +260,15 @@ def parse(argv=None):
     ap.add_argument("--force", action="store_true",
                     help="start a new run in an --out that already holds one (its checkpoints are replaced)")
     a = ap.parse_args(argv)
+    fin = math.isfinite
     for name, ok, rule in (("--ema", 0.0 <= a.ema < 1.0, "must be in [0, 1)"),
+                           ("--lr", fin(a.lr) and a.lr > 0, "must be a positive number"),
+                           ("--eta", 0.0 <= a.eta <= 1.0, "must be in [0, 1]"),
+                           ("--l2", fin(a.l2) and a.l2 >= 0, "must be a non-negative number"),
+                           ("--decay", 0.0 < a.decay <= 1.0, "must be in (0, 1]"),
+                           ("--decay-every", a.decay_every >= 1, "must be at least 1"),
+                           ("--adv-weight", fin(a.adv_weight) and a.adv_weight >= 0, "must be a non-negative number"),
+                           ("--cls-weight", fin(a.cls_weight) and a.cls_weight >= 0, "must be a non-negative number"),
                            ("--log-every", a.log_every >= 1, "must be at least 1"),
                            ("--val-every", a.val_every >= 1, "must be at least 1"),
                            ("--val-windows", a.val_windows >= 1, "must be at least 1"),
