@@ -41,7 +41,7 @@ pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(Eigen3 3.3 REQUIRED CONFIG)
 find_package(Threads REQUIRED)
-pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)  # PNG output of the render module
+pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)  # gzip pose files (Human3.6M), PNG output
 
 add_library(convmotion_warnings INTERFACE)
 target_compile_options(convmotion_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
@@ -78,7 +78,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 set_target_properties(convmotion_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(convmotion_objects PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(convmotion_objects PRIVATE PkgConfig::OPENBLAS nlohmann_json::nlohmann_json Eigen3::Eigen
+target_link_libraries(convmotion_objects PRIVATE PkgConfig::OPENBLAS PkgConfig::ZLIB nlohmann_json::nlohmann_json Eigen3::Eigen
                                                  Threads::Threads convmotion_warnings)
 target_compile_definitions(convmotion_objects PRIVATE CONVMOTION_VERSION="${PROJECT_VERSION}")
 
@@ -103,7 +103,7 @@ add_library(convmotion_shared SHARED $<TARGET_OBJECTS:convmotion_objects>)
 foreach(target convmotion convmotion_shared)
   target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${target} PRIVATE PkgConfig::OPENBLAS Threads::Threads)
+  target_link_libraries(${target} PRIVATE PkgConfig::OPENBLAS PkgConfig::ZLIB Threads::Threads)
 endforeach()
 target_compile_definitions(convmotion INTERFACE $<BUILD_INTERFACE:CONVMOTION_VERSION="${PROJECT_VERSION}">)
 set_target_properties(convmotion PROPERTIES EXPORT_NAME convmotion_static)

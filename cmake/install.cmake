@@ -45,7 +45,8 @@ endforeach()
 # lists -lgfortran for static links, and libgfortran's development files are not installed
 # with libopenblas-dev, so a static consumer would fail to link.
 list(JOIN OPENBLAS_LDFLAGS " " CONVMOTION_PC_LIBS_PRIVATE)
-string(APPEND CONVMOTION_PC_LIBS_PRIVATE " -pthread -lstdc++ -lm")
+list(JOIN ZLIB_LDFLAGS " " _convmotion_zlib_ldflags)  # gzip pose files
+string(APPEND CONVMOTION_PC_LIBS_PRIVATE " ${_convmotion_zlib_ldflags} -pthread -lstdc++ -lm")
 configure_file(${PROJECT_SOURCE_DIR}/cmake/convmotion.pc.in ${PROJECT_BINARY_DIR}/convmotion.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/convmotion.pc DESTINATION ${CONVMOTION_PC_DIR})
 

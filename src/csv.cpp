@@ -1,6 +1,7 @@
 #include "csv.hpp"
 
 #include <sys/stat.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -198,6 +199,54 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
   return table;
 }
 
+namespace {
+
+bool is_gzip(const std::string& bytes) {
+  return bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
+         static_cast<unsigned char>(bytes[1]) == 0x8b;
+}
+
+// The text of a gzip file (Human3.6M ships its poses as .txt.gz), every member of it, held to
+// the same size limit as plain text: a small file that inflates to gigabytes is refused.
+std::string gunzip(const std::string& path, const std::string& packed, size_t max_bytes) {
+  if (packed.size() > std::numeric_limits<uInt>::max())
+    throw Error(path + ": gzip file of " + std::to_string(packed.size()) + " bytes is too large");
+  z_stream z{};
+  if (inflateInit2(&z, 16 + MAX_WBITS) != Z_OK) throw Error(path + ": cannot start gzip decompression");
+  struct End {
+    z_stream* z;
+    ~End() { inflateEnd(z); }
+  } end{&z};
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(packed.data()));
+  z.avail_in = static_cast<uInt>(packed.size());
+  std::string text;
+  char buf[1 << 16];
+  for (;;) {
+    z.next_out = reinterpret_cast<Bytef*>(buf);
+    z.avail_out = sizeof buf;
+    const int rc = inflate(&z, Z_NO_FLUSH);
+    text.append(buf, sizeof buf - z.avail_out);
+    if (text.size() > max_bytes)
+      throw Error(path + ": decompresses to over the limit of " + std::to_string(max_bytes) + " bytes");
+    if (rc == Z_STREAM_END) {
+      // Concatenated gzip members are one file (as gzip -d reads them); anything else after
+      // the last member is padding.
+      if (z.avail_in < 2 || z.next_in[0] != 0x1f || z.next_in[1] != 0x8b) break;
+      if (inflateReset(&z) != Z_OK) throw Error(path + ": cannot continue gzip decompression");
+      continue;
+    }
+    if (rc == Z_BUF_ERROR && z.avail_in == 0)
+      throw Error(path + ": truncated gzip file (it ends inside the compressed data)");
+    if (rc != Z_OK)
+      throw Error(path + ": not a valid gzip file (" +
+                  (z.msg ? std::string(z.msg) : "zlib error " + std::to_string(rc)) + " at compressed byte " +
+                  std::to_string(packed.size() - z.avail_in) + ")");
+  }
+  return text;
+}
+
+}  // namespace
+
 PoseTable read_pose_csv(const std::string& path, int expected_cols, const CsvLimits& limits) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw Error(path + ": cannot open: " + std::strerror(errno));
@@ -215,6 +264,7 @@ PoseTable read_pose_csv(const std::string& path, int expected_cols, const CsvLim
       throw Error(path + ": file is over the limit of " + std::to_string(limits.max_file_bytes) + " bytes");
   }
   if (in.bad()) throw Error(path + ": read error after " + std::to_string(text.size()) + " bytes");
+  if (is_gzip(text)) text = gunzip(path, text, limits.max_file_bytes);
   return parse_pose_csv(text, path, expected_cols, limits);
 }
 

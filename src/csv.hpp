@@ -27,6 +27,8 @@ struct PoseTable {
 // byte-order mark and a missing final newline are accepted. Throws Error("file:line:col: ...").
 PoseTable parse_pose_csv(std::string_view text, const std::string& source, int expected_cols,
                          const CsvLimits& limits = {});
+// A gzip-compressed file (found by its magic bytes, whatever its name) is read as the text
+// it holds; max_file_bytes then bounds the decompressed size as well.
 PoseTable read_pose_csv(const std::string& path, int expected_cols, const CsvLimits& limits = {});
 
 // Shortest decimal text that reads back as the same float, comma-separated, '\n' per row.

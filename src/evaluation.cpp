@@ -6,6 +6,8 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -176,6 +178,32 @@ const std::vector<int>& reported_ms() {
   return ms;
 }
 
+std::vector<double> paper_figures(Protocol p, const std::string& action) {
+  struct Row {
+    const char* action;
+    double ms80, ms160, ms320, ms400, ms1000;
+  };
+  static const Row cmu[] = {
+      {"basketball", 0.37, 0.62, 1.07, 1.18, 1.95},        {"basketball_signal", 0.32, 0.59, 1.04, 1.24, 1.96},
+      {"directing_traffic", 0.25, 0.56, 0.89, 1.00, 2.04}, {"jumping", 0.39, 0.60, 1.36, 1.56, 2.01},
+      {"running", 0.28, 0.41, 0.52, 0.57, 0.67},           {"soccer", 0.26, 0.44, 0.75, 0.87, 1.56},
+      {"walking", 0.35, 0.44, 0.45, 0.50, 0.78},           {"washwindow", 0.30, 0.47, 0.80, 1.01, 1.39}};
+  static const Row h36m[] = {
+      {"walking", 0.33, 0.54, 0.68, 0.73, 0.92},        {"eating", 0.22, 0.36, 0.58, 0.71, 1.24},
+      {"smoking", 0.26, 0.49, 0.96, 0.92, 1.62},        {"discussion", 0.32, 0.67, 0.94, 1.01, 1.86},
+      {"directions", 0.39, 0.60, 0.80, 0.91, 1.45},     {"greeting", 0.51, 0.82, 1.21, 1.38, 1.72},
+      {"phoning", 0.59, 1.13, 1.51, 1.65, 1.81},        {"posing", 0.29, 0.60, 1.12, 1.37, 2.65},
+      {"purchases", 0.63, 0.91, 1.19, 1.29, 2.52},      {"sitting", 0.39, 0.61, 1.02, 1.18, 1.67},
+      {"sittingdown", 0.41, 0.78, 1.16, 1.31, 2.06},    {"takingphoto", 0.23, 0.49, 0.88, 1.06, 1.40},
+      {"waiting", 0.30, 0.62, 1.09, 1.30, 2.50},        {"walkingdog", 0.59, 1.00, 1.32, 1.44, 1.92},
+      {"walkingtogether", 0.27, 0.52, 0.71, 0.74, 1.28}};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const Row& r : p == Protocol::kCmu ? std::vector<Row>(std::begin(cmu), std::end(cmu))
+                                          : std::vector<Row>(std::begin(h36m), std::end(h36m)))
+    if (action == r.action) return {r.ms80, r.ms160, r.ms320, r.ms400, nan, r.ms1000};  // reported_ms() order
+  return {};
+}
+
 // ------------------------------------------------------------------------------ metrics
 
 namespace {
@@ -339,11 +367,15 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
       paths = {o.data_dir + "/test/" + action + "/" + action + "_1.txt"};
     else
       paths = {o.data_dir + "/S5/" + action + "_1.txt", o.data_dir + "/S5/" + action + "_2.txt"};
-    for (const std::string& p : paths)
-      if (!exists(p)) {
-        ar.missing = p;
-        break;
+    for (std::string& p : paths) {
+      if (exists(p)) continue;
+      if (exists(p + ".gz")) {  // Human3.6M as distributed here: gzip-compressed text
+        p += ".gz";
+        continue;
       }
+      ar.missing = p;
+      break;
+    }
     Loaded l;
     if (ar.missing.empty()) {
       ar.present = true;
@@ -366,7 +398,7 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
   if (!any)
     throw Error(o.data_dir + ": none of the " + std::to_string(rep.actions.size()) + " " + protocol_name(o.protocol) +
                 " test files is there (looked for " +
-                (o.protocol == Protocol::kCmu ? "test/<action>/<action>_1.txt" : "S5/<action>_<1|2>.txt") +
+                (o.protocol == Protocol::kCmu ? "test/<action>/<action>_1.txt" : "S5/<action>_<1|2>.txt[.gz]") +
                 "; is this the dataset's root folder?)");
 
   const int W = o.windows;
@@ -458,6 +490,15 @@ Average average(const Report& rep, const std::vector<std::string>& wanted) {
   avg.ci95 = avg.mean;
   if (rows.empty()) return avg;
   const double A = static_cast<double>(rows.size());
+  avg.paper.assign(K, 0.0);
+  for (const ActionResult* a : rows) {
+    const std::vector<double> paper = paper_figures(rep.protocol, a->action);
+    if (paper.size() != K) {
+      avg.paper.clear();
+      break;
+    }
+    for (size_t k = 0; k < K; ++k) avg.paper[k] += paper[k] / A;
+  }
   for (size_t m = 0; m < M; ++m)
     for (size_t p = 0; p < P; ++p)
       for (size_t k = 0; k < K; ++k) {
@@ -535,6 +576,13 @@ std::string format_table(const Report& rep, bool per_window) {
     std::vector<std::string> cells;
     std::string text;  // printed after the name instead of cells ("absent (...)")
   };
+  // The paper's figure under the Euler rows it compares with ("-" where it gives none).
+  auto paper_row = [](const std::vector<double>& paper, std::vector<Row>& rows) {
+    if (paper.empty()) return;
+    Row row{"", "paper", {}, ""};
+    for (double v : paper) row.cells.push_back(std::isnan(v) ? "-" : cell(v, 0.0, false));
+    rows.push_back(std::move(row));
+  };
   for (size_t m = 0; m < rep.metrics.size(); ++m) {
     std::vector<Row> rows;
     for (const ActionResult& a : rep.actions) {
@@ -548,6 +596,7 @@ std::string format_table(const Report& rep, bool per_window) {
         for (int f : rep.report_frames) row.cells.push_back(cell(t.mean(f), ci95(t, f), with_ci));
         rows.push_back(std::move(row));
       }
+      if (m == 0) paper_row(paper_figures(rep.protocol, a.action), rows);
       if (!per_window) continue;
       for (int w = 0; w < rep.windows; ++w)
         for (size_t p = 0; p < rep.predictors.size(); ++p) {
@@ -565,6 +614,7 @@ std::string format_table(const Report& rep, bool per_window) {
           row.cells.push_back(cell(avg.mean[m][p][k], avg.ci95[m][p][k], with_ci));
         rows.push_back(std::move(row));
       }
+      if (m == 0) paper_row(avg.paper, rows);
     };
     avg_rows(all, "average (" + std::to_string(all.actions.size()) + " present)");
     if (!subset.empty()) {
@@ -621,6 +671,13 @@ std::string format_json(const Report& rep, bool per_window) {
   j["frame_ms"] = rep.frame_ms;
   j["horizons_ms"] = reported_ms();
   j["metrics"] = rep.metrics;
+  // The paper's figures by horizon; null where it gives none (560 ms).
+  auto paper_json = [&](const std::vector<double>& paper) {
+    json cells = json::object();
+    for (size_t k = 0; k < paper.size(); ++k)
+      cells[std::to_string(reported_ms()[k])] = std::isnan(paper[k]) ? json(nullptr) : json(paper[k]);
+    return cells;
+  };
   json actions = json::object(), absent = json::object();
   for (const ActionResult& a : rep.actions) {
     if (!a.present) {
@@ -649,6 +706,8 @@ std::string format_json(const Report& rep, bool per_window) {
         }
         ja[key(m, p) + "_per_window"] = windows;
       }
+    const std::vector<double> paper = paper_figures(rep.protocol, a.action);
+    if (!paper.empty()) ja["paper"] = paper_json(paper);
     ja["starts"] = a.starts;
     ja["distinct_windows"] = distinct_windows(a);
     ja["possible_starts"] = a.possible_starts;
@@ -670,6 +729,7 @@ std::string format_json(const Report& rep, bool per_window) {
         ja[key(m, p)] = cells;
         if (with_ci) ja[key(m, p) + "_ci95"] = half;
       }
+    if (!avg.paper.empty()) ja["paper"] = paper_json(avg.paper);
     return ja;
   };
   j["average"] = avg_json(average(rep, protocol_actions(rep.protocol)));

@@ -72,6 +72,11 @@ const std::vector<std::string>& protocol_subset(Protocol p);
 // The reported horizons in milliseconds; frame index = ms / frame_ms - 1.
 const std::vector<int>& reported_ms();
 
+// The paper's own Euler error for an action ("Ours" of Li et al. 2018, Tables 1-2 for
+// Human3.6M, Table 3 for CMU) at each reported horizon; NaN where the paper gives none
+// (560 ms). Empty when the paper has no row for that action.
+std::vector<double> paper_figures(Protocol p, const std::string& action);
+
 // A per-frame error measure on raw (denormalized) poses. The evaluation feeds each window
 // once: set_ground_truth() with the window's seed + target frames, then errors() for each
 // predictor's forecast of the target frames. Implementations keep their scratch memory
@@ -151,6 +156,8 @@ struct Average {
   bool complete = true;              // false when one of the wanted actions is absent
   // mean[metric][predictor][k], ci95 likewise, k over report_frames
   std::vector<std::vector<std::vector<double>>> mean, ci95;
+  // The mean of the paper's figures over the same actions; empty when one has none.
+  std::vector<double> paper;
 };
 Average average(const Report& report, const std::vector<std::string>& wanted);
 

@@ -21,14 +21,18 @@ convmotion_test(test_loader test_loader.cpp)
 convmotion_test(test_parity test_parity.cpp)
 convmotion_test(test_incremental test_incremental.cpp)
 convmotion_test(test_csv test_csv.cpp)
+target_link_libraries(test_csv PRIVATE PkgConfig::ZLIB)  # writes the gzip files it reads
 # Eight threads sharing one Model (scripts/sanitize.sh also runs it under TSan).
 convmotion_test(test_threads test_threads.cpp)
 # Fuzz targets: ctest replays their corpus and past findings; libFuzzer builds: scripts/fuzz.sh.
 add_subdirectory(fuzz)
-# The evaluation protocol; reads the CMU test data from ../shared/data (CI has it there too).
+# The evaluation protocol; reads the CMU and Human3.6M test data from ../shared/data (CI has
+# it there too; the Human3.6M tests are skipped where it is absent).
 get_filename_component(CONVMOTION_CMU_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/cmu_mocap" ABSOLUTE)
+get_filename_component(CONVMOTION_H36M_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/h36m" ABSOLUTE)
 convmotion_test(test_eval test_eval.cpp)
 target_compile_definitions(test_eval PRIVATE CONVMOTION_CMU_DATA_DIR="${CONVMOTION_CMU_DATA_DIR}"
+                                             CONVMOTION_H36M_DATA_DIR="${CONVMOTION_H36M_DATA_DIR}"
                                              CONVMOTION_REPO_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET motionpred)
   add_dependencies(test_eval motionpred)

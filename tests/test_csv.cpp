@@ -1,6 +1,7 @@
 // The strict pose CSV parser: accepted variations of the dataset files' format, and every
 // rejected case with its file:line:col.
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <limits>
@@ -290,6 +291,91 @@ TEST(Csv, ReadPoseCsvFromFiles) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), dir.dir() + ": not a regular file");
   }
+}
+
+// ---- gzip-compressed files (Human3.6M is distributed as .txt.gz) ----
+
+// `text` as one gzip member, as gzip(1) writes it.
+std::string gzip(const std::string& text) {
+  z_stream z{};
+  EXPECT_EQ(deflateInit2(&z, Z_BEST_COMPRESSION, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY), Z_OK);
+  std::string out(deflateBound(&z, text.size()), '\0');
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(text.data()));
+  z.avail_in = static_cast<uInt>(text.size());
+  z.next_out = reinterpret_cast<Bytef*>(out.data());
+  z.avail_out = static_cast<uInt>(out.size());
+  EXPECT_EQ(deflate(&z, Z_FINISH), Z_STREAM_END);
+  out.resize(z.total_out);
+  deflateEnd(&z);
+  return out;
+}
+
+std::string read_error(const std::string& path, int cols, const CsvLimits& limits = {}) {
+  try {
+    read_pose_csv(path, cols, limits);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\n'), std::string::npos) << "not one line: " << what;
+    return what;
+  }
+  ADD_FAILURE() << path << " read, expected an error";
+  return "";
+}
+
+TEST(CsvGzip, CompressedFileReadsAsTheTextItHolds) {
+  testing::TempDir dir;
+  const std::string text = "1,2,3\n4,5,6\n7,8,9\n";
+  testing::write_text(dir.path("a.txt.gz"), gzip(text));
+  testing::write_text(dir.path("b.txt"), text);
+  const PoseTable packed = read_pose_csv(dir.path("a.txt.gz"), 3), plain = read_pose_csv(dir.path("b.txt"), 3);
+  EXPECT_EQ(packed.values, plain.values);
+  EXPECT_EQ(packed.line, plain.line);
+  // Found by the magic bytes, not by the name.
+  testing::write_text(dir.path("c.csv"), gzip(text));
+  EXPECT_EQ(read_pose_csv(dir.path("c.csv"), 3).values, plain.values);
+}
+
+TEST(CsvGzip, ConcatenatedMembersAreOneFile) {
+  testing::TempDir dir;
+  testing::write_text(dir.path("a.gz"), gzip("1,2\n3,4\n") + gzip("5,6\n"));
+  EXPECT_EQ(read_pose_csv(dir.path("a.gz"), 2).values, (std::vector<float>{1, 2, 3, 4, 5, 6}));
+}
+
+TEST(CsvGzip, ErrorsNameTheFileLineAndColumnOfTheText) {
+  testing::TempDir dir;
+  const std::string path = dir.path("walking_1.txt.gz");
+  testing::write_text(path, gzip("1,2\n3,x\n"));
+  EXPECT_EQ(read_error(path, 2), path + ":2:3: field 2: 'x' is not a number");
+}
+
+TEST(CsvGzip, TruncatedFileIsAnErrorNotAShortTable) {
+  testing::TempDir dir;
+  std::string text;
+  for (int i = 0; i < 2000; ++i) text += std::to_string(i) + ",0.5,-0.25\n";
+  const std::string packed = gzip(text);
+  testing::write_text(dir.path("cut.gz"), packed.substr(0, packed.size() / 2));
+  EXPECT_EQ(read_error(dir.path("cut.gz"), 3),
+            dir.path("cut.gz") + ": truncated gzip file (it ends inside the compressed data)");
+}
+
+TEST(CsvGzip, CorruptDataIsAnError) {
+  testing::TempDir dir;
+  std::string packed = gzip("1,2\n3,4\n");
+  packed[12] = static_cast<char>(packed[12] ^ 0x5a);  // inside the deflate stream
+  packed[13] = static_cast<char>(packed[13] ^ 0xff);
+  testing::write_text(dir.path("bad.gz"), packed);
+  EXPECT_STARTS_WITH(read_error(dir.path("bad.gz"), 2), dir.path("bad.gz") + ": ");
+  EXPECT_HAS(read_error(dir.path("bad.gz"), 2), "gzip");
+}
+
+// A few kilobytes that inflate past the size limit are refused while inflating.
+TEST(CsvGzip, DecompressedSizeIsHeldToTheLimit) {
+  testing::TempDir dir;
+  testing::write_text(dir.path("bomb.gz"), gzip(std::string(1 << 20, '\n')));
+  CsvLimits limits;
+  limits.max_file_bytes = 1 << 16;
+  EXPECT_EQ(read_error(dir.path("bomb.gz"), 2, limits),
+            dir.path("bomb.gz") + ": decompresses to over the limit of 65536 bytes");
 }
 
 // Memory is proportional to the numbers kept, not to the line count: a file of nothing but

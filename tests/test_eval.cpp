@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -27,6 +29,8 @@ namespace t = convmotion::testing;
 const std::string kFixtures = CONVMOTION_FIXTURES_DIR;
 const std::string kSmallModel = kFixtures + "/eval/cmu_small.safetensors";
 const std::string kCmuData = CONVMOTION_CMU_DATA_DIR;
+const std::string kH36mData = CONVMOTION_H36M_DATA_DIR;
+const std::string kH36mSmallModel = kFixtures + "/eval/h36m_small.safetensors";
 const std::string kRepo = CONVMOTION_REPO_DIR;
 
 std::vector<int64_t> draws(int64_t low, int64_t high, int n) {
@@ -255,11 +259,18 @@ void expect_same_evaluation(const json& got, const json& want, double tol) {
     }
     ++present;
     EXPECT_EQ(g["starts"], w["starts"]) << action;
+    if (w.contains("subactions")) {
+      EXPECT_EQ(g["subactions"], w["subactions"]) << action;
+    }
     for (const auto& [key, value] : w.items())
-      if (key != "starts") cells(g[key], value, action + " " + key);
+      if (key != "starts" && key != "subactions") cells(g[key], value, action + " " + key);
   }
   EXPECT_GT(present, 0);
   for (const char* avg : {"average", "average_5"}) {
+    if (!want.contains(avg)) {  // H3.6M has no average_5
+      EXPECT_FALSE(got.contains(avg)) << avg;
+      continue;
+    }
     if (want[avg].is_null()) {
       EXPECT_TRUE(got[avg].is_null()) << avg;
       continue;
@@ -316,6 +327,82 @@ TEST(CmuEvaluation, ShippedModelEqualsItsCommittedPythonEvaluation) {
   if (!have_cmu_data()) GTEST_SKIP() << "no CMU data at " << kCmuData;
   const json want = json::parse(t::read_text(ref));
   expect_same_evaluation(run_eval_json(model, kCmuData, want["windows"].get<int>()), want, 1e-4);
+}
+
+// ------------------------------------------------------------------------------ H3.6M, real data
+
+// ../shared/data/h36m is Human3.6M (never copied into the project): these tests read it
+// there and are skipped where it is absent.
+bool have_h36m_data() { return t::file_exists(kH36mData + "/S5/walking_1.txt.gz"); }
+
+TEST(H36mEvaluation, SmallModelOnRealTestDataEqualsPythonReference) {
+  if (!have_h36m_data()) GTEST_SKIP() << "no Human3.6M data at " << kH36mData;
+  for (int windows : {8, 16}) {
+    const std::string ref =
+        kFixtures + (windows == 8 ? "/eval/h36m_small.eval.json" : "/eval/h36m_small.w16.eval.json");
+    const json want = json::parse(t::read_text(ref));
+    const json got = run_eval_json(kH36mSmallModel, kH36mData, windows, ev::Protocol::kH36m);
+    expect_same_evaluation(got, want, 1e-4);
+  }
+}
+
+// The four actions whose S5 files are not all here are reported as not evaluable, naming
+// the file, and left out of the average; the other eleven are evaluated.
+TEST(H36mEvaluation, ActionsWithAMissingS5FileAreAbsentAndNamed) {
+  if (!have_h36m_data()) GTEST_SKIP() << "no Human3.6M data at " << kH36mData;
+  const json got = run_eval_json(kH36mSmallModel, kH36mData, 8, ev::Protocol::kH36m);
+  const std::map<std::string, std::string> missing = {{"directions", "directions_1.txt"},
+                                                      {"discussion", "discussion_1.txt"},
+                                                      {"sittingdown", "sittingdown_1.txt"},
+                                                      {"waiting", "waiting_1.txt"}};
+  for (const auto& [action, file] : missing) {
+    EXPECT_EQ(got["actions"][action], "absent") << action;
+    EXPECT_EQ(got["absent_files"][action], kH36mData + "/S5/" + file) << action;
+  }
+  EXPECT_EQ(got["average"]["actions"].size(), 11u);
+  EXPECT_EQ(got["actions"].size(), 15u);
+}
+
+// Zero-velocity on this protocol is a published table (Martinez, Black and Romero, CVPR
+// 2017, Tables 1 and 2: the last seed frame held): ours rounds to it, action by action.
+TEST(H36mEvaluation, ZeroVelocityMatchesThePublishedTable) {
+  if (!have_h36m_data()) GTEST_SKIP() << "no Human3.6M data at " << kH36mData;
+  const std::map<std::string, std::array<double, 4>> published = {
+      {"walking", {0.39, 0.68, 0.99, 1.15}},        {"eating", {0.27, 0.48, 0.73, 0.86}},
+      {"smoking", {0.26, 0.48, 0.97, 0.95}},        {"greeting", {0.54, 0.89, 1.30, 1.49}},
+      {"phoning", {0.64, 1.21, 1.65, 1.83}},        {"posing", {0.28, 0.57, 1.13, 1.37}},
+      {"purchases", {0.62, 0.88, 1.19, 1.27}},      {"sitting", {0.40, 0.63, 1.02, 1.18}},
+      {"takingphoto", {0.25, 0.51, 0.79, 0.92}},    {"walkingdog", {0.60, 0.98, 1.36, 1.50}},
+      {"walkingtogether", {0.33, 0.66, 0.94, 0.99}}};
+  const json got = run_eval_json(kH36mSmallModel, kH36mData, 8, ev::Protocol::kH36m);
+  const char* ms[] = {"80", "160", "320", "400"};
+  for (const auto& [action, row] : published)
+    for (size_t k = 0; k < row.size(); ++k)
+      EXPECT_NEAR(got["actions"][action]["zero_velocity"][ms[k]].get<double>(), row[k], 0.005 + 1e-9)
+          << action << " at " << ms[k] << " ms";
+  // and the mean over the 11 actions that issue 23 quotes: 0.42 / 0.72 / 1.10 / 1.23 / 1.80
+  const double mean[] = {0.42, 0.72, 1.10, 1.23, 1.80};
+  const char* all_ms[] = {"80", "160", "320", "400", "1000"};
+  for (size_t k = 0; k < 5; ++k)
+    EXPECT_NEAR(got["average"]["zero_velocity"][all_ms[k]].get<double>(), mean[k], 0.005) << all_ms[k];
+}
+
+// The table puts the paper's own figure under each action's model and zero-velocity rows,
+// and the mean of them under the average (per action: Li et al. 2018, Tables 1 and 2).
+TEST(H36mEvaluation, TableAndJsonShowThePapersFigures) {
+  if (!have_h36m_data()) GTEST_SKIP() << "no Human3.6M data at " << kH36mData;
+  const ev::Report rep = run_eval(kH36mSmallModel, kH36mData, 8, ev::Protocol::kH36m);
+  const json j = json::parse(ev::format_json(rep));
+  EXPECT_DOUBLE_EQ(j["actions"]["walking"]["paper"]["80"].get<double>(), 0.33);
+  EXPECT_DOUBLE_EQ(j["actions"]["walkingtogether"]["paper"]["1000"].get<double>(), 1.28);
+  EXPECT_TRUE(j["actions"]["walking"]["paper"]["560"].is_null());
+  // The paper's mean over the 11 evaluable actions, by hand from its Tables 1 and 2 (issue 23
+  // quotes them rounded: 0.39 / 0.68 / 1.02 / 1.13 / 1.71).
+  const double mean[] = {4.31 / 11, 7.47 / 11, 11.18 / 11, 12.47 / 11, 18.75 / 11};
+  const char* ms[] = {"80", "160", "320", "400", "1000"};
+  for (size_t k = 0; k < 5; ++k) EXPECT_NEAR(j["average"]["paper"][ms[k]].get<double>(), mean[k], 1e-9) << ms[k];
+  const std::string table = ev::format_table(rep);
+  EXPECT_NE(table.find("paper             0.330   0.540   0.680   0.730       -   0.920"), std::string::npos) << table;
 }
 
 // ------------------------------------------------------------------------------ H3.6M, synthetic

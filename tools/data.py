@@ -1,14 +1,21 @@
-"""CMU mocap data loading for the convmotion reference pipeline (SPEC section 3).
+"""Motion data loading for the convmotion reference pipeline, both datasets of the paper
+(docs/EVALUATION.md for the protocols, docs/TRAINING.md for the recipe).
 
-Layout: <root>/{train,test}/<action>/<action>_<n>.txt, one frame per line,
-117 comma-separated floats (root position 3 + 38 joints x 3 exp-map).
-Numbering has gaps, so folders are globbed, never enumerated 1..n.
+One module serves both; a `Layout` holds what differs between them:
 
-* every second row (rows 0, 2, 4, ...) is used, as the original code does;
-* normalization statistics come from ALL raw training frames (before the
-  every-second-row subsampling) of the actions in ACTIONS that have training
-  data; `walking_extra` is never part of the statistics or training set;
-* dims with std < 1e-4 are unused (std stored as 1.0).
+* CMU (`cmu`): <root>/{train,test}/<action>/<action>_<n>.txt, 117 comma-separated floats a
+  frame (root position 3 + 38 joints x 3 exp-map). Numbering has gaps, so folders are
+  globbed, never enumerated 1..n. Statistics and training: every train/<action> of ACTIONS
+  (`walking_extra` is never part of either; it is the validation set).
+* Human3.6M (`h36m`): <root>/S<k>/<action>_<subaction>.txt, or the same gzip-compressed as
+  .txt.gz (read transparently), 99 floats a frame (root position 3 + 32 joints x 3).
+  Statistics over every file of the training subjects 1, 6, 7, 8, 9, 11; training on all of
+  them but the validation files (H36M_VALIDATION: subject 11, sub-action 2 of every action);
+  subject 5 is the test subject and is never read here.
+
+For both: every second row (rows 0, 2, 4, ...) is used, as the original code does;
+normalization statistics come from ALL raw training frames (before the every-second-row
+subsampling); dims with std < 1e-4 are unused (std stored as 1.0).
 """
 from __future__ import annotations
 
@@ -20,7 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_ROOT = os.path.normpath(os.path.join(REPO, "..", "shared", "data", "cmu_mocap"))
+SHARED_DATA = os.path.normpath(os.path.join(REPO, "..", "shared", "data"))
+DEFAULT_ROOT = os.path.join(SHARED_DATA, "cmu_mocap")
+H36M_DEFAULT_ROOT = os.path.join(SHARED_DATA, "h36m")
 
 # Fixed class order (index = class id of the long-term encoder's logits).
 # This is the alphabetical order the original code uses for CMU.
@@ -36,6 +45,72 @@ ACTIONS = (
 )
 # The five actions with both training and test data here.
 FIVE = ("basketball", "jumping", "running", "soccer", "walking")
+
+# Human3.6M's 15 actions in the original code's order (define_actions of Martinez et al.,
+# which Li et al. reuse): the class ids of the H3.6M model.
+H36M_ACTIONS = (
+    "walking", "eating", "smoking", "discussion", "directions", "greeting", "phoning", "posing",
+    "purchases", "sitting", "sittingdown", "takingphoto", "waiting", "walkingdog", "walkingtogether",
+)
+H36M_TRAIN_SUBJECTS = (1, 6, 7, 8, 9, 11)
+H36M_TEST_SUBJECT = 5
+# Held out from training for checkpoint selection: (subject, sub-action). Subject 11 is one
+# of the complete training subjects; holding out one of its two sub-actions keeps 14 of 15
+# parts of the training data while validating on a person and takes the model has not seen.
+H36M_VALIDATION = (11, 2)
+H36M_RAW_DIM = 99
+
+
+@dataclass(frozen=True)
+class Layout:
+    name: str  # "cmu" or "h36m", the format-v1 config's dataset
+    raw_dim: int
+    actions: tuple  # class order
+    padding: str  # the original code's padding for this dataset
+    default_root: str
+
+
+CMU = Layout("cmu", 117, ACTIONS, "valid", DEFAULT_ROOT)
+H36M = Layout("h36m", H36M_RAW_DIM, H36M_ACTIONS, "same", H36M_DEFAULT_ROOT)
+LAYOUTS = {"cmu": CMU, "h36m": H36M}
+
+
+def detect_layout(root: str) -> Layout:
+    """The layout of a data folder: h36m if it holds S<k>/ folders, cmu if train/ or test/."""
+    if any(os.path.isdir(os.path.join(root, f"S{k}")) for k in H36M_TRAIN_SUBJECTS + (H36M_TEST_SUBJECT,)):
+        return H36M
+    if os.path.isdir(os.path.join(root, "train")) or os.path.isdir(os.path.join(root, "test")):
+        return CMU
+    raise FileNotFoundError(f"{root}: neither a CMU folder (train/, test/) nor a Human3.6M one (S1/ ... S11/)")
+
+
+def detect_layout_or_none(root: str):
+    try:
+        return detect_layout(root)
+    except FileNotFoundError:
+        return None
+
+
+def h36m_file(root: str, subject: int, action: str, subaction: int):
+    """S<subject>/<action>_<subaction>.txt, or its .txt.gz; None if neither is there."""
+    base = os.path.join(root, f"S{subject}", f"{action}_{subaction}.txt")
+    for p in (base, base + ".gz"):
+        if os.path.isfile(p):
+            return p
+    return None
+
+
+def h36m_files(root: str, subjects, exclude=()):
+    """action -> the existing files of those subjects (sub-actions 1, 2), minus (subject,
+    sub-action) pairs in exclude; actions in H36M_ACTIONS order."""
+    out = {}
+    for a in H36M_ACTIONS:
+        fs = [p for s in subjects for sub in (1, 2) if (s, sub) not in exclude
+              for p in [h36m_file(root, s, a, sub)] if p]
+        if fs:
+            out[a] = fs
+    return out
+
 
 RAW_DIM = 117
 STD_EPS = 1e-4
@@ -59,11 +134,11 @@ def list_files(root: str, split: str, action: str) -> list[str]:
     return sorted(files, key=_file_key)
 
 
-def read_raw(path: str) -> np.ndarray:
-    """All rows of one file, float64 [rows, 117]."""
+def read_raw(path: str, raw_dim: int = RAW_DIM) -> np.ndarray:
+    """All rows of one file (.txt, or .txt.gz read through gzip), float64 [rows, raw_dim]."""
     a = np.loadtxt(path, delimiter=",", dtype=np.float64, ndmin=2)
-    if a.shape[1] != RAW_DIM:
-        raise ValueError(f"{path}: {a.shape[1]} values per frame, expected {RAW_DIM}")
+    if a.shape[1] != raw_dim:
+        raise ValueError(f"{path}: {a.shape[1]} values per frame, expected {raw_dim}")
     return a
 
 
@@ -91,14 +166,14 @@ _BRANCH_JUMP = 0.5
 
 
 def resample_raw(raw: np.ndarray, speed: float) -> np.ndarray:
-    """The motion played `speed` times as fast, raw CMU frames [n, 117] -> [m, 117]: output
+    """The motion played `speed` times as fast, raw frames [n, raw_dim] -> [m, raw_dim]: output
     frame k sits at raw time k * speed, linearly interpolated between its two neighbouring
     raw frames. Consecutive raw frames are close (the file's full rate), so linear
     interpolation of a joint's exp-map is the geodesic to within a small fraction of the
     step; where a joint jumps between exp-map branches the nearer raw frame is taken
     instead, so no frame is a blend of two branches. speed = 1 returns the frames as they are."""
-    if raw.ndim != 2 or raw.shape[1] != RAW_DIM:
-        raise ValueError(f"resample_raw: frames of shape {raw.shape}, expected [n, {RAW_DIM}]")
+    if raw.ndim != 2 or raw.shape[1] < 6 or raw.shape[1] % 3:
+        raise ValueError(f"resample_raw: frames of shape {raw.shape}, expected [n, 3 + 3 * joints]")
     if not 0.25 <= speed <= 4.0:
         raise ValueError(f"resample_raw: speed {speed} outside [0.25, 4]")
     if speed == 1.0:
@@ -109,7 +184,7 @@ def resample_raw(raw: np.ndarray, speed: float) -> np.ndarray:
     w = (t - i0)[:, None]
     a, b = raw[i0], raw[i1]
     out = a + w * (b - a)
-    jump = np.linalg.norm((b - a)[:, 3:].reshape(len(t), -1, 3), axis=2) > _BRANCH_JUMP  # [m, 38]
+    jump = np.linalg.norm((b - a)[:, 3:].reshape(len(t), -1, 3), axis=2) > _BRANCH_JUMP  # [m, joints]
     nearest = np.where(w >= 0.5, b, a)
     for j in range(jump.shape[1]):
         rows = jump[:, j]
@@ -161,38 +236,65 @@ class Dataset:
     # train/walking_extra sequences (normalized with the statistics above), trained on as
     # "walking" when extra_walking > 0; empty unless load_train(extra_walking=True)
     extra: list = field(default_factory=list)
+    layout: Layout = CMU
+    stats_files: int = 0  # files the statistics were computed over
 
     def sampler(self, seed: int = 0, extra_p: float = 0.0):
         return WindowSampler(self, seed, extra_p=extra_p)
 
 
-def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirror: bool = False,
-               speeds=(), extra_walking: bool = False) -> Dataset:
-    """phases=2 also keeps each training file's odd rows (raw[1::2]) as a second sequence:
-    the same motion at the same frame rate, sampled half a frame later (augmentation; the
-    original uses the even rows only). mirror=True adds each sequence's left-right
-    reflection (mirror_raw) as one more sequence of the same action. Each factor in speeds
-    adds the file played that much faster (resample_raw; 0.9 = slower), and its reflection
-    when mirror is set. extra_walking=True also loads train/walking_extra (with the same
-    variants) into Dataset.extra. Statistics are over the original raw frames either way."""
-    if phases not in (1, 2):
-        raise ValueError(f"phases must be 1 or 2, got {phases}")
-    speeds = [float(v) for v in speeds if float(v) != 1.0]
-    raws, files = {}, {}
+def _stats_and_train_files(root: str, layout: Layout, actions):
+    """-> (files the statistics come from, action -> training files)."""
+    if layout is H36M:
+        every = h36m_files(root, H36M_TRAIN_SUBJECTS)
+        train = h36m_files(root, H36M_TRAIN_SUBJECTS, exclude=(H36M_VALIDATION,))
+        train = {a: fs for a, fs in train.items() if a in actions}
+        return [f for fs in every.values() for f in fs], train
+    train = {}
     for a in actions:
         fs = list_files(root, "train", a)
         if fs:
-            files[a] = fs
-            raws[a] = [read_raw(f) for f in fs]
-    if not raws:
-        raise FileNotFoundError(f"no training data under {root}/train")
-    allraw = np.concatenate([r for a in raws for r in raws[a]], axis=0)
+            train[a] = fs
+    return [f for fs in train.values() for f in fs], train
+
+
+def load_train(root: str = DEFAULT_ROOT, actions=None, phases: int = 1, mirror: bool = False,
+               speeds=(), extra_walking: bool = False, layout: Layout | None = None) -> Dataset:
+    """The training set of either dataset (layout: detected from the folder when None;
+    actions: the layout's classes when None).
+    phases=2 also keeps each training file's odd rows (raw[1::2]) as a second sequence:
+    the same motion at the same frame rate, sampled half a frame later (augmentation; the
+    original uses the even rows only). mirror=True adds each sequence's left-right
+    reflection (mirror_raw, CMU only) as one more sequence of the same action. Each factor in
+    speeds adds the file played that much faster (resample_raw; 0.9 = slower), and its
+    reflection when mirror is set. extra_walking=True (CMU only) also loads
+    train/walking_extra (with the same variants) into Dataset.extra. Statistics are over the
+    original raw frames either way."""
+    if phases not in (1, 2):
+        raise ValueError(f"phases must be 1 or 2, got {phases}")
+    layout = layout or detect_layout(root)
+    if layout is not CMU and (mirror or extra_walking):
+        raise ValueError(f"{layout.name}: mirror and extra_walking exist for the CMU data only")
+    actions = layout.actions if actions is None else tuple(actions)
+    speeds = [float(v) for v in speeds if float(v) != 1.0]
+    stats_files, files = _stats_and_train_files(root, layout, actions)
+    if not files:
+        where = f"{root}/S<k>" if layout is H36M else f"{root}/train"
+        raise FileNotFoundError(f"no training data under {where}")
+    cache = {}
+
+    def read(f):
+        if f not in cache:
+            cache[f] = read_raw(f, layout.raw_dim)
+        return cache[f]
+
+    allraw = np.concatenate([read(f) for f in stats_files], axis=0)
     stats = compute_stats(allraw)
     variants = (lambda r: r, mirror_raw) if mirror else (lambda r: r,)
     timed = lambda r: [r] + [resample_raw(r, v) for v in speeds]  # noqa: E731
     expand = lambda rs: [stats.normalize(v(t)[p::2]) for r in rs for t in timed(r) for p in range(phases)  # noqa: E731
                          for v in variants]
-    train = {a: expand(raws[a]) for a in raws}
+    train = {a: expand([read(f) for f in fs]) for a, fs in files.items()}
     extra = []
     if extra_walking:
         fs = list_files(root, "train", "walking_extra")
@@ -200,7 +302,8 @@ def load_train(root: str = DEFAULT_ROOT, actions=ACTIONS, phases: int = 1, mirro
             raise FileNotFoundError(f"no training data under {root}/train/walking_extra")
         extra = expand([read_raw(f) for f in fs])
     return Dataset(root=root, stats=stats, train=train, train_files=files,
-                   raw_train_frames=int(allraw.shape[0]), extra=extra)
+                   raw_train_frames=int(allraw.shape[0]), extra=extra, layout=layout,
+                   stats_files=len(stats_files))
 
 
 class WindowSampler:
@@ -221,11 +324,12 @@ class WindowSampler:
         self.extra = [s for s in ds.extra if len(s) >= length]
         self.rng = np.random.RandomState(seed)
         self.items = []  # (class id, sequence)
+        classes = ds.layout.actions
         for a, seqs in ds.train.items():
             for s in seqs:
                 if len(s) >= length:
-                    self.items.append((ACTIONS.index(a), a, s))
-        self.actions = sorted({a for _, a, _ in self.items}, key=ACTIONS.index)
+                    self.items.append((classes.index(a), a, s))
+        self.actions = sorted({a for _, a, _ in self.items}, key=classes.index)
         self.by_action = {a: [it for it in self.items if it[1] == a] for a in self.actions}
 
     def batch(self, n: int):
@@ -258,19 +362,48 @@ def load_test_sequence(root: str, action: str, stats: Stats, split: str = "test"
     return stats.normalize(subsample(read_raw(p)))
 
 
+def h36m_test_files(root: str, action: str):
+    """-> (the two S5 files of an action, None) or (None, the first one that is missing:
+    its .txt path). The protocol alternates between both sub-actions from one random stream,
+    so an action with one file missing is not evaluable at all."""
+    paths = []
+    for sub in (1, 2):
+        p = h36m_file(root, H36M_TEST_SUBJECT, action, sub)
+        if p is None:
+            return None, os.path.join(root, f"S{H36M_TEST_SUBJECT}", f"{action}_{sub}.txt")
+        paths.append(p)
+    return paths, None
+
+
+def h36m_validation_files(root: str) -> dict:
+    """action -> the held-out validation file (H36M_VALIDATION) where it exists."""
+    s, sub = H36M_VALIDATION
+    out = {}
+    for a in H36M_ACTIONS:
+        p = h36m_file(root, s, a, sub)
+        if p:
+            out[a] = p
+    return out
+
+
 if __name__ == "__main__":
     import argparse
-    ap = argparse.ArgumentParser(description="summarize the CMU data")
+    ap = argparse.ArgumentParser(description="summarize a data folder (CMU or Human3.6M)")
     ap.add_argument("--data", default=DEFAULT_ROOT)
     args = ap.parse_args()
     ds = load_train(args.data)
-    print(f"root {ds.root}")
-    print(f"raw training frames {ds.raw_train_frames}, D = {ds.stats.D} of {RAW_DIM}")
-    for a in ACTIONS:
+    lay = ds.layout
+    print(f"root {ds.root} ({lay.name})")
+    print(f"raw training frames {ds.raw_train_frames} in {ds.stats_files} files, D = {ds.stats.D} of {lay.raw_dim}")
+    for a in lay.actions:
         fs = ds.train_files.get(a, [])
-        tp = os.path.join(args.data, "test", a, f"{a}_1.txt")
+        if lay is H36M:
+            _, missing = h36m_test_files(args.data, a)
+            test = "present" if missing is None else f"ABSENT ({os.path.basename(missing)})"
+        else:
+            test = "present" if os.path.exists(os.path.join(args.data, "test", a, f"{a}_1.txt")) else "ABSENT"
         print(f"  {a:18s} train files {len(fs)} "
-              f"({sum(len(s) for s in ds.train.get(a, []))} subsampled frames); "
-              f"test {'present' if os.path.exists(tp) else 'ABSENT'}")
-    ds2 = load_train(args.data, ACTIONS + ("walking_extra",))
-    print(f"with train/walking_extra: raw frames {ds2.raw_train_frames}, D = {ds2.stats.D}")
+              f"({sum(len(s) for s in ds.train.get(a, []))} subsampled frames); test {test}")
+    if lay is CMU:
+        ds2 = load_train(args.data, ACTIONS + ("walking_extra",))
+        print(f"with train/walking_extra: raw frames {ds2.raw_train_frames}, D = {ds2.stats.D}")

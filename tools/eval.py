@@ -134,12 +134,29 @@ def frame_errors(pred_raw: np.ndarray, gt_raw: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- windows
 def window_starts(n: int, windows: int = 8, seed: int = SEED) -> list[int]:
+    """CMU: `windows` draws of randint(0, n - 75) from a fresh RandomState."""
     rng = np.random.RandomState(seed)
     return [int(rng.randint(0, n - WINDOW)) for _ in range(windows)]
 
 
+H36M_LOW, H36M_MARGIN = 16, 150  # randint(16, T - 150), as the original
+
+
+def h36m_window_starts(frames1: int, frames2: int, windows: int = 8, seed: int = SEED) -> list[tuple[int, int]]:
+    """Human3.6M: draws alternate between sub-actions 1 and 2 (1 first) from one RandomState;
+    each draw idx = randint(16, T_k - 150); the window is [idx, idx + 75) (the original adds
+    50 to idx and takes [idx - 50, idx + 25)). -> [(sub-action, first frame)]."""
+    rng = np.random.RandomState(seed)
+    out = []
+    for i in range(windows):
+        sub = 1 + i % 2
+        t = frames1 if sub == 1 else frames2
+        out.append((sub, int(rng.randint(H36M_LOW, t - H36M_MARGIN))))
+    return out
+
+
 def windows_of(seq_norm: np.ndarray, windows: int = 8):
-    """-> (starts, normalized windows [W, 75, D])"""
+    """CMU: -> (starts, normalized windows [W, 75, D])"""
     n = len(seq_norm)
     if n - WINDOW < 1:
         raise ValueError(f"sequence too short for the protocol ({n} frames)")
@@ -147,13 +164,22 @@ def windows_of(seq_norm: np.ndarray, windows: int = 8):
     return st, np.stack([seq_norm[s:s + WINDOW] for s in st])
 
 
-def evaluate_sequences(seqs: dict, stats, forecast, windows: int = 8) -> dict:
-    """seqs: name -> normalized sequence [n, D]; forecast(seed_norm [W,50,D]) ->
-    normalized prediction [W,25,D] (or None for the zero-velocity baseline only).
+def h36m_windows_of(seq1: np.ndarray, seq2: np.ndarray, windows: int = 8):
+    """Human3.6M: -> ([(sub-action, start)], normalized windows [W, 75, D])"""
+    for s in (seq1, seq2):
+        if len(s) - H36M_MARGIN <= H36M_LOW:
+            raise ValueError(f"sequence too short for the protocol ({len(s)} frames)")
+    st = h36m_window_starts(len(seq1), len(seq2), windows)
+    seqs = (seq1, seq2)
+    return st, np.stack([seqs[sub - 1][f:f + WINDOW] for sub, f in st])
+
+
+def evaluate_windows(named: dict, stats, forecast) -> dict:
+    """named: name -> (starts, normalized windows [W, 75, D]); forecast(seed_norm [W,50,D]) ->
+    raw prediction [W,25,raw] (or None for the zero-velocity baseline only).
     Returns name -> {"model": [25], "zero_velocity": [25], "starts": [...]}."""
     res = {}
-    for name, seq in seqs.items():
-        st, w = windows_of(seq, windows)
+    for name, (st, w) in named.items():
         gt_raw = stats.denormalize(w)
         zv = np.repeat(w[:, SEED_LEN - 1:SEED_LEN], HORIZON, axis=1)
         r = {"starts": st,
@@ -165,15 +191,37 @@ def evaluate_sequences(seqs: dict, stats, forecast, windows: int = 8) -> dict:
     return res
 
 
-def load_test_set(root: str, stats, actions=D.ACTIONS) -> tuple[dict, list]:
+def evaluate_sequences(seqs: dict, stats, forecast, windows: int = 8) -> dict:
+    """CMU: seqs: name -> normalized sequence [n, D]; see evaluate_windows."""
+    return evaluate_windows({n: windows_of(s, windows) for n, s in seqs.items()}, stats, forecast)
+
+
+def load_test_set(root: str, stats, actions=None, layout=None) -> tuple[dict, list]:
+    """CMU: -> (action -> normalized test sequence, absent actions). Human3.6M: -> (action ->
+    (sequence of sub-action 1, of sub-action 2), absent actions as (action, missing file))."""
+    layout = layout or D.detect_layout(root)
+    actions = layout.actions if actions is None else actions
     seqs, absent = {}, []
     for a in actions:
+        if layout is D.H36M:
+            paths, missing = D.h36m_test_files(root, a)
+            if missing:
+                absent.append((a, missing))
+            else:
+                seqs[a] = tuple(stats.normalize(D.subsample(D.read_raw(p, layout.raw_dim))) for p in paths)
+            continue
         s = D.load_test_sequence(root, a, stats)
         if s is None:
             absent.append(a)
         else:
             seqs[a] = s
     return seqs, absent
+
+
+def test_windows(seqs: dict, windows: int = 8) -> dict:
+    """The protocol's windows of load_test_set's sequences (either layout)."""
+    return {a: (h36m_windows_of(*s, windows) if isinstance(s, tuple) else windows_of(s, windows))
+            for a, s in seqs.items()}
 
 
 def model_forecaster(model, stats, dtype=None):
@@ -196,16 +244,24 @@ def model_forecaster(model, stats, dtype=None):
     return f
 
 
-def evaluate_model(model, stats, root: str = D.DEFAULT_ROOT, actions=D.ACTIONS, windows: int = 8):
-    """Live-model evaluation on the test set (protocol of SPEC 4)."""
+def evaluate_model(model, stats, root: str = D.DEFAULT_ROOT, actions=None, windows: int = 8):
+    """Live-model evaluation on the test set (the protocol of either dataset)."""
     seqs, absent = load_test_set(root, stats, actions)
-    return evaluate_sequences(seqs, stats, model_forecaster(model, stats), windows), absent
+    return evaluate_windows(test_windows(seqs, windows), stats, model_forecaster(model, stats)), absent
 
 
-def validation_sequences(root: str, stats) -> dict:
-    """Held-out validation data that never touches the 8 actions' test files:
-    every test/walking_extra/*.txt (not loaded by the original code), every second row."""
+def validation_sequences(root: str, stats, layout=None) -> dict:
+    """Held-out validation data that never touches the test files.
+    CMU: every test/walking_extra/*.txt (not loaded by the original code), every second row.
+    Human3.6M: the H36M_VALIDATION file of every action (subject 11, sub-action 2)."""
+    layout = layout or D.detect_layout(root)
     seqs = {}
+    if layout is D.H36M:
+        for a, p in D.h36m_validation_files(root).items():
+            s = stats.normalize(D.subsample(D.read_raw(p, layout.raw_dim)))
+            if len(s) - H36M_MARGIN > H36M_LOW:
+                seqs[a] = s
+        return seqs
     for p in sorted(D.glob.glob(os.path.join(root, "test", "walking_extra", "*.txt")), key=D._file_key):
         s = stats.normalize(D.subsample(D.read_raw(p)))
         if len(s) > WINDOW:
@@ -213,10 +269,23 @@ def validation_sequences(root: str, stats) -> dict:
     return seqs
 
 
-def validate(model, stats, seqs: dict, windows: int = 8) -> tuple[float, list]:
+def validation_windows(seqs: dict, windows: int = 8, layout=D.CMU) -> dict:
+    """Windows of validation_sequences: CMU as its test protocol; Human3.6M a file at a
+    time, each draw randint(16, T - 150) as its test protocol does within a sub-action."""
+    if layout is D.H36M:
+        out = {}
+        for name, s in seqs.items():
+            rng = np.random.RandomState(SEED)
+            st = [int(rng.randint(H36M_LOW, len(s) - H36M_MARGIN)) for _ in range(windows)]
+            out[name] = (st, np.stack([s[f:f + WINDOW] for f in st]))
+        return out
+    return {n: windows_of(s, windows) for n, s in seqs.items()}
+
+
+def validate(model, stats, seqs: dict, windows: int = 8, layout=D.CMU) -> tuple[float, list]:
     """Mean error over the reported frames (80..1000 ms) and over the sequences,
     plus the per-horizon averages."""
-    res = evaluate_sequences(seqs, stats, model_forecaster(model, stats), windows)
+    res = evaluate_windows(validation_windows(seqs, windows, layout), stats, model_forecaster(model, stats))
     m = np.mean([[r["model"][f] for f in REPORT_FRAMES] for r in res.values()], axis=0)
     return float(m.mean()), m.tolist()
 

@@ -3,10 +3,12 @@
     tools/.venv/bin/python tools/eval_fixture.py
         writes tests/fixtures/eval/cmu_small.safetensors (a small random CMU-shaped model,
         deterministic) and its evaluation, tests/fixtures/eval/cmu_small.eval.json (8 windows)
-        and cmu_small.w16.eval.json (16 windows, with the 95% intervals)
+        and cmu_small.w16.eval.json (16 windows, with the 95% intervals); the same for
+        Human3.6M (h36m_small.*) when ../shared/data/h36m is there (--h36m-data DIR)
     tools/.venv/bin/python tools/eval_fixture.py eval --model weights/cmu.safetensors \
         --out weights/cmu.eval.json [--data DIR] [--windows N]
-        the evaluation of any CMU model, as `motionpred eval --json` prints it
+        the evaluation of any CMU or Human3.6M model (by its config's dataset), as
+        `motionpred eval --json` prints it
     tools/.venv/bin/python tools/eval_fixture.py euler-cases
         exp-map -> Euler values from a plain-Python (math module only) transcription of the
         original's functions; tests/test_eval.cpp hard-codes them
@@ -31,6 +33,7 @@ sys.path.insert(0, HERE)
 
 FIXTURE_DIR = os.path.join(REPO, "tests", "fixtures", "eval")
 DEFAULT_DATA = "../shared/data/cmu_mocap"  # relative to the repository root
+DEFAULT_H36M_DATA = "../shared/data/h36m"
 SMALL_SEED = 505
 SMALL_STEP = 0.035  # std of the per-step residual in normalized units (as tools/make_fixtures.py)
 
@@ -95,9 +98,10 @@ def euler_cases():
 
 
 # ----------------------------------------------------------------------- the model
-def make_small_model(path: str, data_root: str) -> None:
-    """A CMU-shaped model (raw_dim 117, D 70 from the real training statistics, valid
-    padding, channels 4/8/8, hidden 16) with random weights from RandomState(SMALL_SEED)."""
+def make_small_model(path: str, data_root: str, layout=None) -> None:
+    """A model of the dataset's shape (CMU: raw_dim 117, D 70, valid padding; Human3.6M:
+    raw_dim 99, D 54, same padding; D from the real training statistics), channels 4/8/8,
+    hidden 16, random weights from RandomState(SMALL_SEED)."""
     import numpy as np
 
     import data as D
@@ -105,9 +109,10 @@ def make_small_model(path: str, data_root: str) -> None:
     from make_fixtures import random_weights
     from reference import Config, ConvSeq2Seq, Normalization
 
-    st = D.load_train(data_root).stats
-    cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, padding="valid", channels=(4, 8, 8), hidden=16,
-                 decoder_hidden=16, classes=list(D.ACTIONS), dataset="cmu")
+    layout = layout or D.CMU
+    st = D.load_train(data_root, layout=layout).stats
+    cfg = Config(raw_dim=layout.raw_dim, input_dim=st.D, padding=layout.padding, channels=(4, 8, 8), hidden=16,
+                 decoder_hidden=16, classes=list(layout.actions), dataset=layout.name)
     rng = np.random.RandomState(SMALL_SEED)
     model = ConvSeq2Seq(cfg)
     random_weights(model, cfg, rng, SMALL_STEP)
@@ -118,7 +123,8 @@ def make_small_model(path: str, data_root: str) -> None:
 
 # ----------------------------------------------------------------------- the evaluation
 def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
-    """The evaluation as `motionpred eval --json` lays it out (cmu protocol)."""
+    """The evaluation as `motionpred eval --json` lays it out (the protocol of the model's
+    config dataset: h36m, else cmu)."""
     import numpy as np
     import torch
 
@@ -129,12 +135,14 @@ def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
 
     torch.set_num_threads(1)
     model, norm, cfg = load(model_path)
-    if cfg.raw_dim != D.RAW_DIM:
-        raise SystemExit(f"{model_path}: raw_dim {cfg.raw_dim}, the cmu protocol needs {D.RAW_DIM}")
+    layout = D.H36M if cfg.dataset == "h36m" else D.CMU
+    if cfg.raw_dim != layout.raw_dim:
+        raise SystemExit(f"{model_path}: raw_dim {cfg.raw_dim}, the {layout.name} protocol needs {layout.raw_dim}")
     if cfg.seed_length != E.SEED_LEN or 1000 // cfg.frame_ms != E.HORIZON:
         raise SystemExit(f"{model_path}: tools/eval.py assumes seed 50 and 25 frames of 40 ms")
     stats = D.Stats(norm.mean, norm.std, norm.dims_to_use)
     ms = [str(m) for m in E.REPORT_MS]
+    data_root = data_root or layout.default_root
 
     def cells(err):  # err [W, 25]
         return {m: float(err[:, f].mean()) for m, f in zip(ms, E.REPORT_FRAMES)}
@@ -143,18 +151,29 @@ def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
         n = err.shape[0]
         return {m: float(1.96 * err[:, f].std(ddof=1) / math.sqrt(n)) for m, f in zip(ms, E.REPORT_FRAMES)}
 
-    out = {"protocol": "cmu", "model": model_path, "data": data_root, "windows": windows,
+    out = {"protocol": layout.name, "model": model_path, "data": data_root, "windows": windows,
            "frame_ms": cfg.frame_ms, "horizons_ms": list(E.REPORT_MS), "metrics": ["euler"],
            "actions": {}, "absent_files": {}}
     per = {}
-    for a in D.ACTIONS:
-        p = os.path.join(data_root, "test", a, f"{a}_1.txt")
-        seq = D.load_test_sequence(data_root, a, stats)
-        if seq is None:
-            out["actions"][a] = "absent"
-            out["absent_files"][a] = p
-            continue
-        starts, w = E.windows_of(seq, windows)
+    for a in layout.actions:
+        subs = None
+        if layout is D.H36M:
+            paths, missing = D.h36m_test_files(data_root, a)
+            if missing:
+                out["actions"][a] = "absent"
+                out["absent_files"][a] = missing
+                continue
+            s1, s2 = (stats.normalize(D.subsample(D.read_raw(p, layout.raw_dim))) for p in paths)
+            drawn, w = E.h36m_windows_of(s1, s2, windows)
+            subs, starts = [d[0] for d in drawn], [d[1] for d in drawn]
+        else:
+            p = os.path.join(data_root, "test", a, f"{a}_1.txt")
+            seq = D.load_test_sequence(data_root, a, stats)
+            if seq is None:
+                out["actions"][a] = "absent"
+                out["absent_files"][a] = p
+                continue
+            starts, w = E.windows_of(seq, windows)
         gt_raw = stats.denormalize(w)
         pred = forecast_raw(model, norm, gt_raw[:, :E.SEED_LEN], E.HORIZON, dtype=torch.float64)
         zv = np.repeat(gt_raw[:, E.SEED_LEN - 1:E.SEED_LEN], E.HORIZON, axis=1)
@@ -165,6 +184,8 @@ def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
             if windows > 8:
                 entry[k + "_ci95"] = half(err)
         entry["starts"] = [int(s) for s in starts]
+        if subs is not None:
+            entry["subactions"] = subs
         out["actions"][a] = entry
         per[a] = errs
 
@@ -180,9 +201,10 @@ def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
         return avg
 
     if not per:  # as motionpred eval: a folder without any test file is an error, not a table of NaN
-        raise SystemExit(f"eval_fixture.py: {data_root}: no test/<action>/<action>_1.txt for any CMU action")
-    out["average"] = average([a for a in D.ACTIONS if a in per])
-    out["average_5"] = average(list(D.FIVE)) if all(a in per for a in D.FIVE) else None
+        raise SystemExit(f"eval_fixture.py: {data_root}: no test files for any {layout.name} action")
+    out["average"] = average([a for a in layout.actions if a in per])
+    if layout is D.CMU:
+        out["average_5"] = average(list(D.FIVE)) if all(a in per for a in D.FIVE) else None
     return out
 
 
@@ -200,6 +222,7 @@ def main(argv=None):
     ap.add_argument("--model", help="eval: format-v1 weights file")
     ap.add_argument("--out", help="eval: JSON output path")
     ap.add_argument("--data", help=f"cmu_mocap root (default {DEFAULT_DATA} from the repository root)")
+    ap.add_argument("--h36m-data", help=f"fixture: the Human3.6M root (default {DEFAULT_H36M_DATA})")
     ap.add_argument("--windows", type=int, default=8)
     a = ap.parse_args(argv)
     if a.windows < 1:
@@ -218,10 +241,21 @@ def main(argv=None):
         res = evaluate(model, a.data, 8)
         write_json(os.path.join(FIXTURE_DIR, "cmu_small.eval.json"), res)
         print(f"wrote {model} and its evaluation (8 and 16 windows)")
+        import data as D
+        h36m = a.h36m_data or DEFAULT_H36M_DATA
+        if os.path.isdir(h36m):
+            model = os.path.relpath(os.path.join(FIXTURE_DIR, "h36m_small.safetensors"), REPO)
+            make_small_model(model, h36m, D.H36M)
+            write_json(os.path.join(FIXTURE_DIR, "h36m_small.w16.eval.json"), evaluate(model, h36m, 16))
+            res = evaluate(model, h36m, 8)
+            write_json(os.path.join(FIXTURE_DIR, "h36m_small.eval.json"), res)
+            print(f"wrote {model} and its evaluation (8 and 16 windows)")
+        else:
+            print(f"no Human3.6M data at {h36m}: its fixture is left as it is")
     else:
         if not a.model or not a.out:
             ap.error("eval needs --model and --out")
-        a.data = a.data or os.path.normpath(os.path.join(REPO, DEFAULT_DATA))
+        # a.data None: evaluate() takes the default folder of the model's dataset
         if not os.path.isfile(a.model):
             raise SystemExit(f"eval_fixture.py: {a.model}: no such file")
         try:

@@ -208,8 +208,11 @@ class Logger:
 
 def parse(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", default=D.DEFAULT_ROOT)
-    ap.add_argument("--out", default=os.path.join(D.REPO, "tools", "runs", "cmu"))
+    ap.add_argument("--dataset", choices=("cmu", "h36m"), default=None,
+                    help="which of the paper's datasets (default: read from --data's layout, else cmu)")
+    ap.add_argument("--data", default=None,
+                    help="the data folder (default: ../shared/data/cmu_mocap or ../shared/data/h36m)")
+    ap.add_argument("--out", default=None, help="run folder (default: tools/runs/<dataset>)")
     ap.add_argument("--iters", type=int, default=20000)
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--lr", type=float, default=5e-5)
@@ -260,6 +263,22 @@ def parse(argv=None):
     ap.add_argument("--force", action="store_true",
                     help="start a new run in an --out that already holds one (its checkpoints are replaced)")
     a = ap.parse_args(argv)
+    if a.data is None:
+        a.dataset = a.dataset or "cmu"
+        a.data = D.LAYOUTS[a.dataset].default_root
+    elif a.dataset is None:
+        try:
+            a.dataset = D.detect_layout(a.data).name
+        except FileNotFoundError as e:
+            ap.error(f"--data {e}")
+    elif os.path.isdir(a.data) and D.detect_layout_or_none(a.data) not in (None, D.LAYOUTS[a.dataset]):
+        ap.error(f"--dataset {a.dataset}: {a.data} holds the {D.detect_layout(a.data).name} layout")
+    if a.out is None:
+        a.out = os.path.join(D.REPO, "tools", "runs", a.dataset)
+    if a.dataset != "cmu":
+        for flag, on in (("--mirror", a.mirror), ("--extra-walking", a.extra_walking != 0.0)):
+            if on:
+                ap.error(f"{flag}: for --dataset cmu only")
     fin = math.isfinite
     for name, ok, rule in (("--ema", 0.0 <= a.ema < 1.0, "must be in [0, 1)"),
                            ("--lr", fin(a.lr) and a.lr > 0, "must be a positive number"),
@@ -359,9 +378,10 @@ def _main(argv=None):
         saved.setdefault("extra_walking", 0.0)
         saved.setdefault("val_windows", 8)  # best_val is only comparable with the same windows
         saved.setdefault("iters", args.iters)
+        saved.setdefault("dataset", "cmu")
         # --iters may grow a plain run, but an annealed one's learning rate is a function of it.
         keep = ["batch", "lr", "decay", "decay_every", "eta", "l2", "l2_on", "anneal", "init_from", "adversarial",
-                "adv_weight", "cls_weight", "seed", "data", "phases", "val_windows", "init", "raw_weight", "mirror",
+                "adv_weight", "cls_weight", "seed", "data", "dataset", "phases", "val_windows", "init", "raw_weight", "mirror",
                 "speeds", "extra_walking"]
         if saved["anneal"]:
             keep.append("iters")
@@ -388,11 +408,15 @@ def _main(argv=None):
         raise SystemExit(f"train.py: --speeds {args.speeds}: every factor must be in [0.5, 2]")
     if not 0.0 <= args.extra_walking < 1.0:
         raise SystemExit(f"train.py: --extra-walking {args.extra_walking}: must be in [0, 1)")
-    ds = D.load_train(args.data, phases=args.phases, mirror=args.mirror, speeds=speeds,
-                      extra_walking=args.extra_walking > 0)
+    layout = D.LAYOUTS[args.dataset]
+    try:
+        ds = D.load_train(args.data, phases=args.phases, mirror=args.mirror, speeds=speeds,
+                          extra_walking=args.extra_walking > 0, layout=layout)
+    except (FileNotFoundError, ValueError) as e:
+        raise SystemExit(f"train.py: --data {args.data}: {e}") from None
     st = ds.stats
-    cfg = Config(raw_dim=D.RAW_DIM, input_dim=st.D, classes=list(D.ACTIONS), padding="valid",
-                 dataset="cmu")
+    cfg = Config(raw_dim=layout.raw_dim, input_dim=st.D, classes=list(layout.actions), padding=layout.padding,
+                 dataset=layout.name)
     if not 0.0 <= args.raw_weight <= 1.0:
         raise SystemExit(f"train.py: --raw-weight {args.raw_weight}: must be in [0, 1]")
     err_w = dim_weights(st, args.raw_weight).to(dev)
@@ -411,7 +435,11 @@ def _main(argv=None):
     sampler = ds.sampler(args.seed, extra_p=args.extra_walking)
     drop_gen = np.random.default_rng(args.seed + 1)
     n_drop = swap_dropout(model, drop_gen) + (swap_dropout(disc, drop_gen) if disc is not None else 0)
-    val_seqs = E.validation_sequences(args.data, st)
+    val_seqs = E.validation_sequences(args.data, st, layout)
+    if not val_seqs:
+        raise SystemExit(f"train.py: --data {args.data}: no validation files "
+                         f"({'S11/<action>_2.txt' if layout is D.H36M else 'test/walking_extra/*.txt'})")
+    val_name = "S11 sub-action 2" if layout is D.H36M else "walking_extra"
     norm = {"mean": st.mean.tolist(), "std": st.std.tolist(), "dims_to_use": st.dims_to_use.tolist()}
 
     step, best_val, elapsed0, history = 0, math.inf, 0.0, []
@@ -595,13 +623,13 @@ def _main(argv=None):
             t_win, s_win = now, step
         if step % args.val_every == 0 or step == args.iters:
             tv = time.time()
-            v, per = E.validate(model, st, val_seqs, windows=args.val_windows)
+            v, per = E.validate(model, st, val_seqs, windows=args.val_windows, layout=layout)
             history.append({"step": step, "val": v, "per_ms": per})
             improved = v < best_val
             if improved:
                 best_val = v
             wins = "" if args.val_windows == 8 else f" ({args.val_windows} windows)"
-            log(f"val step {step}: walking_extra{wins} mean {v:.4f} "
+            log(f"val step {step}: {val_name}{wins} mean {v:.4f} "
                 f"[{' '.join(f'{x:.3f}' for x in per)}]{' (best)' if improved else ''} "
                 f"({time.time() - tv:.1f} s)")
             elapsed = elapsed0 + time.time() - t_start
@@ -609,7 +637,7 @@ def _main(argv=None):
                 checkpoint(os.path.join(args.out, "best.pt"), elapsed)
             if ema is not None:
                 ema_model.load_state_dict(ema)
-                ve, pe = E.validate(ema_model, st, val_seqs, windows=args.val_windows)
+                ve, pe = E.validate(ema_model, st, val_seqs, windows=args.val_windows, layout=layout)
                 ema_history.append({"step": step, "val": ve, "per_ms": pe})
                 ema_improved = ve < best_ema
                 if ema_improved:
@@ -618,7 +646,7 @@ def _main(argv=None):
                     atomic_save({"model": ema, "config": cfg.to_json(), "norm": norm, "step": step,
                                  "best_val": ve, "ema_decay": args.ema, "args": vars(args)},
                                 os.path.join(args.out, "best_ema.pt"))
-                log(f"val step {step}: EMA({args.ema}) walking_extra{wins} mean {ve:.4f} "
+                log(f"val step {step}: EMA({args.ema}) {val_name}{wins} mean {ve:.4f} "
                     f"[{' '.join(f'{x:.3f}' for x in pe)}]{' (best)' if ema_improved else ''}")
             checkpoint(latest, elapsed)
             status(elapsed, rate)
