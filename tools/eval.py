@@ -1,9 +1,13 @@
-"""CMU evaluation protocol (SPEC section 4), in numpy.
+"""The paper's evaluation protocols (docs/EVALUATION.md), in numpy: CMU, and Human3.6M (S5).
 
-Per test action: file test/<action>/<action>_1.txt, every second row, normalized
+CMU, per test action: file test/<action>/<action>_1.txt, every second row, normalized
 with the training statistics. A fresh numpy.random.RandomState(1234567890) per
 action draws `windows` (8) starts, each randint(0, n - 75). Window = 75 frames:
 seed = first 50, target = last 25.
+
+Human3.6M, per action: S5/<action>_1 and _2 (.txt or .txt.gz), every second row; one
+RandomState(1234567890) draws 8 starts alternating between the two, randint(16, T - 150);
+an action with either file missing is not evaluable (never estimated from the other).
 
 Error: prediction and ground truth are denormalized to raw exp-map (so the
 ground truth's unused dims hold the training mean, as in the original), every
@@ -311,23 +315,29 @@ def format_table(summ: dict, title: str, absent=()) -> str:
         lines.append(f"{'avg (present)':20s}" + "".join(f"{x:8.3f}" for x in summ["average_present"]))
     if "average_five" in summ:
         lines.append(f"{'avg (5 actions)':20s}" + "".join(f"{x:8.3f}" for x in summ["average_five"]))
-    for a in absent:
-        lines.append(f"{a:20s}  absent (no test file)")
+    for a in absent:  # CMU: an action; Human3.6M: (action, the missing file)
+        if isinstance(a, tuple):
+            lines.append(f"{a[0]:20s}  not evaluable (no {a[1]})")
+        else:
+            lines.append(f"{a:20s}  absent (no test file)")
     return "\n".join(lines)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", help="format-v1 safetensors (omit for the zero-velocity baseline only)")
-    ap.add_argument("--data", default=D.DEFAULT_ROOT)
+    ap.add_argument("--data", default=D.DEFAULT_ROOT,
+                    help="cmu_mocap (holding test/<action>/) or the Human3.6M folder (holding S5/)")
     ap.add_argument("--json", help="write results here")
     ap.add_argument("--windows", type=int, default=8)
     ap.add_argument("--float64", action="store_true", help="run the model in float64 (default float32)")
     args = ap.parse_args(argv)
     if args.windows < 1:
         ap.error(f"--windows {args.windows}: need at least 1")
-    if not os.path.isdir(os.path.join(args.data, "test")):
-        raise SystemExit(f"eval.py: {args.data}: no test/ folder (give the cmu_mocap folder that holds test/<action>/)")
+    layout = D.detect_layout_or_none(args.data)
+    if layout is None:
+        raise SystemExit(f"eval.py: {args.data}: no test/ folder and no S5/ folder (give the cmu_mocap folder that "
+                         f"holds test/<action>/ or the Human3.6M one that holds S5/)")
 
     forecast = None
     if args.model:
@@ -342,6 +352,9 @@ def main(argv=None):
             raise SystemExit(f"eval.py: {args.model}: not a format-v1 model ({e})") from None
         from reference import forecast_raw
         stats = Normalization(norm.mean, norm.std, norm.dims_to_use)
+        if cfg.raw_dim != layout.raw_dim:
+            raise SystemExit(f"eval.py: {args.model}: raw_dim {cfg.raw_dim}, but {args.data} holds {layout.name} "
+                             f"poses of {layout.raw_dim} values")
         dt = torch.float64 if args.float64 else torch.float32
         model = model.to(dt).eval()
 
@@ -349,15 +362,16 @@ def main(argv=None):
             return forecast_raw(model, stats, stats.denormalize(seed_norm), HORIZON, dtype=dt)
         dtype_note = "float64" if args.float64 else "float32"
     else:
-        stats = D.load_train(args.data).stats
+        stats = D.load_train(args.data, layout=layout).stats
         dtype_note = None
 
-    seqs, absent = load_test_set(args.data, stats)
+    seqs, absent = load_test_set(args.data, stats, layout=layout)
     if not seqs:  # as motionpred eval and eval_fixture.py: nothing measured is a failure
-        raise SystemExit(f"eval.py: {args.data}: no test files (test/<action>/<action>_1.txt) for any action")
-    res = evaluate_sequences(seqs, stats, forecast, args.windows)
-    out = {"data": args.data, "windows": args.windows, "report_ms": list(REPORT_MS),
-           "absent": absent, "zero_velocity": summarize(res, "zero_velocity"),
+        where = "S5/<action>_<1|2>.txt[.gz]" if layout is D.H36M else "test/<action>/<action>_1.txt"
+        raise SystemExit(f"eval.py: {args.data}: no test files ({where}) for any action")
+    res = evaluate_windows(test_windows(seqs, args.windows), stats, forecast)
+    out = {"data": args.data, "protocol": layout.name, "windows": args.windows, "report_ms": list(REPORT_MS),
+           "absent": [a if isinstance(a, str) else a[0] for a in absent], "zero_velocity": summarize(res, "zero_velocity"),
            "starts": {a: r["starts"] for a, r in res.items()}}
     if forecast is not None:
         out["model"] = summarize(res, "model")

@@ -378,3 +378,94 @@ def test_a_failed_start_does_not_block_its_retry_and_force_starts_clean(tmp_path
     assert (out / "train.log").read_text().count("start:") == 1
     assert len(list(out.glob("train.log.*"))) == 2  # the earlier logs, kept aside
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the caller's handlers are back
+
+
+def _h36m_folder(tmp_path, frames=220, subjects=(1, 5, 6, 7, 8, 9, 11)):
+    """A Human3.6M-shaped folder: S<k>/<action>_<sub>.txt.gz for two actions, values that say
+    where they come from (subject * 10 + sub-action in every dim of the file)."""
+    import gzip
+
+    import numpy as np
+
+    rng = np.random.RandomState(3)
+    for s in subjects:
+        (tmp_path / f"S{s}").mkdir()
+        for a in ("walking", "eating"):
+            for sub in (1, 2):
+                raw = rng.normal(0, 0.1, (frames, 99)) + s * 10 + sub
+                with gzip.open(tmp_path / f"S{s}" / f"{a}_{sub}.txt.gz", "wt") as f:
+                    np.savetxt(f, raw, delimiter=",")
+    return tmp_path
+
+
+def test_h36m_layout_reads_gzip_trains_without_s11_sub2_and_never_reads_s5(tmp_path):
+    import gzip
+
+    import numpy as np
+    import data as D
+    import eval as E
+
+    root = _h36m_folder(tmp_path, frames=400)
+    # S5 is the test subject: a file there that cannot be parsed proves it is not read.
+    with gzip.open(root / "S5" / "walking_1.txt.gz", "wt") as f:
+        f.write("not numbers\n")
+    assert D.detect_layout(str(root)) is D.H36M
+    ds = D.load_train(str(root))
+    assert ds.layout is D.H36M and ds.stats_files == 6 * 2 * 2
+    assert ds.raw_train_frames == 6 * 2 * 2 * 400  # statistics: every row of every training file
+    assert sorted(ds.train_files) == ["eating", "walking"]
+    used = [os.path.relpath(p, root) for fs in ds.train_files.values() for p in fs]
+    assert len(used) == 2 * (6 * 2 - 1) and os.path.join("S11", "walking_2.txt.gz") not in used
+    assert not any(p.startswith("S5") for p in used)
+    assert all(len(s) == 200 for seqs in ds.train.values() for s in seqs)  # every second row
+    val = E.validation_sequences(str(root), ds.stats)
+    assert sorted(val) == ["eating", "walking"]
+    raw11 = np.loadtxt(root / "S11" / "walking_2.txt.gz", delimiter=",")
+    np.testing.assert_allclose(val["walking"], ds.stats.normalize(raw11[::2]))
+    x, y = ds.sampler(0).batch(32)
+    assert x.shape == (32, 75, ds.stats.D) and set(y.tolist()) <= {D.H36M_ACTIONS.index("walking"),
+                                                                   D.H36M_ACTIONS.index("eating")}
+
+
+def test_h36m_test_windows_alternate_sub_actions_from_one_stream(tmp_path):
+    import numpy as np
+    import eval as E
+
+    st = E.h36m_window_starts(300, 400, 8)
+    rng = np.random.RandomState(E.SEED)
+    want = [(1 + i % 2, int(rng.randint(16, (300 if i % 2 == 0 else 400) - 150))) for i in range(8)]
+    assert st == want
+    s1, s2 = np.arange(300 * 2.0).reshape(300, 2), -np.arange(400 * 2.0).reshape(400, 2)
+    drawn, w = E.h36m_windows_of(s1, s2, 8)
+    assert w.shape == (8, 75, 2)
+    for (sub, f), win in zip(drawn, w):
+        np.testing.assert_array_equal(win, (s1 if sub == 1 else s2)[f:f + 75])
+
+
+def test_h36m_action_with_a_missing_s5_file_is_absent_by_name(tmp_path):
+    import data as D
+    import eval as E
+
+    root = _h36m_folder(tmp_path, frames=400)
+    os.remove(root / "S5" / "eating_2.txt.gz")
+    ds = D.load_train(str(root))
+    seqs, absent = E.load_test_set(str(root), ds.stats)
+    assert sorted(seqs) == ["walking"]
+    names = dict(absent)
+    assert names["eating"] == os.path.join(str(root), "S5", "eating_2.txt")
+    assert "smoking" in names  # no file at all
+
+
+def test_train_parse_dataset_from_the_folder_and_cmu_only_flags(tmp_path):
+    import pytest
+
+    root = _h36m_folder(tmp_path, subjects=(1,))
+    a = train.parse(["--data", str(root)])
+    assert a.dataset == "h36m" and a.out.endswith(os.path.join("runs", "h36m"))
+    assert train.parse(["--dataset", "h36m"]).data.endswith(os.path.join("shared", "data", "h36m"))
+    assert train.parse([]).dataset == "cmu"
+    for bad in (["--dataset", "h36m", "--mirror"], ["--dataset", "h36m", "--extra-walking", "0.3"],
+                ["--dataset", "cmu", "--data", str(root)]):
+        with pytest.raises(SystemExit) as e:
+            train.parse(bad)
+        assert e.value.code == 2
