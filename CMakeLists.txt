@@ -5,6 +5,7 @@ option(CONVMOTION_WERROR "Treat compiler warnings as errors" OFF)
 option(CONVMOTION_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CONVMOTION_BUILD_CLI "Build the motionpred command-line tool" ON)
 option(CONVMOTION_BUILD_BENCH "Build the Google Benchmark microbenchmarks in bench/" OFF)
+option(CONVMOTION_BUILD_PYTHON "Build the Python extension (pip install . sets it; needs nanobind)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -31,6 +32,7 @@ set(CONVMOTION_SOURCES
   src/joint_error.cpp
   src/kernels/im2col.cpp
   src/kernels/gemm.cpp
+  src/kernels/gemm_f64.cpp
   src/kernels/packed_gemm.cpp
   src/kernels/activation.cpp
   src/kernels/conv_naive.cpp)
@@ -138,6 +140,25 @@ endif()
 
 if(CONVMOTION_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+# The Python module (python/, docs/PYTHON.md): `pip install .` builds it through
+# scikit-build-core, which installs only the "python" component into the wheel.
+if(CONVMOTION_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir OUTPUT_STRIP_TRAILING_WHITESPACE
+                  OUTPUT_VARIABLE nanobind_ROOT)
+  find_package(nanobind CONFIG REQUIRED)
+  nanobind_add_module(_convmotion NB_STATIC python/_convmotion.cpp)
+  # Our warnings are errors for our code, not for nanobind's headers.
+  set_target_properties(nanobind-static PROPERTIES SYSTEM ON)
+  target_include_directories(_convmotion PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(_convmotion PRIVATE convmotion convmotion_warnings)
+  # The engine's forecast path uses no BLAS (the cblas GEMM is the tests' reference): a
+  # library the extension does not call must not be a dependency of the wheel.
+  target_link_options(_convmotion PRIVATE -Wl,--as-needed)
+  target_compile_definitions(_convmotion PRIVATE CONVMOTION_VERSION="${PROJECT_VERSION}")
+  install(TARGETS _convmotion LIBRARY DESTINATION convmotion COMPONENT python)
 endif()
 
 include(cmake/install.cmake)

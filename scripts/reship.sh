@@ -2,9 +2,12 @@
 # Ships a new weights/cmu.safetensors from a train.py checkpoint, with everything that is
 # generated from the shipped file: the training stages (weights/provenance.json), the model
 # card (weights/README.md), the Python reference's evaluation (weights/cmu.eval.json, which
-# tests/test_eval.cpp compares with the C++ one) and the quick-start picture.
+# tests/test_eval.cpp compares with the C++ one) and the quick-start picture. With
+# --dataset h36m, the Human3.6M model instead: weights/h36m.safetensors, its stages
+# (weights/h36m.provenance.json), its card (weights/h36m.md) and weights/h36m.eval.json (no
+# picture: Human3.6M's poses stay out of the repository, drawn or not).
 #
-#   scripts/reship.sh [--new-lineage] CHECKPOINT STAGE.json [STAGE.json ...]
+#   scripts/reship.sh [--dataset cmu|h36m] [--new-lineage] CHECKPOINT STAGE.json [STAGE.json ...]
 #
 # CHECKPOINT: the run's best.pt or best_ema.pt. Each STAGE.json comes from
 #   tools/.venv/bin/python tools/model_card.py stage --status RUN/status.json --log RUN/train.log \
@@ -13,14 +16,26 @@
 # with --new-lineage, replace its stages (a model that does not descend from the shipped
 # one, e.g. a run from scratch and its annealed continuation).
 # Needs tools/.venv (PyTorch), a built build/motionpred and the data ($CONVMOTION_DATA, default
-# ../shared/data/cmu_mocap). Nothing is committed; the script ends by listing the
-# hand-written docs that still quote the previous model.
+# ../shared/data/cmu_mocap or ../shared/data/h36m). Nothing is committed; the script ends by
+# listing the hand-written docs that still quote the previous model.
 set -euo pipefail
 
 replace=0
-if [ "${1:-}" = --new-lineage ]; then replace=1; shift; fi
+dataset=cmu
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --new-lineage) replace=1; shift ;;
+    --dataset) dataset=${2:-}; shift 2 || true ;;
+    *) break ;;
+  esac
+done
+case "$dataset" in
+  cmu) card=README.md provenance=provenance.json default_data=cmu_mocap ;;
+  h36m) card=h36m.md provenance=h36m.provenance.json default_data=h36m ;;
+  *) echo "reship.sh: --dataset $dataset: cmu or h36m" >&2; exit 2 ;;
+esac
 if [ $# -lt 2 ]; then
-  sed -n '2,17p' "$0" >&2
+  sed -n '2,21p' "$0" >&2
   exit 2
 fi
 # Paths as the caller gave them, before moving to the repository root.
@@ -30,7 +45,7 @@ done
 ckpt=$(realpath -- "$1"); shift
 stages=()
 for f in "$@"; do stages+=("$(realpath -- "$f")"); done
-data=$(realpath -m -- "${CONVMOTION_DATA:-$(dirname "$0")/../../shared/data/cmu_mocap}")
+data=$(realpath -m -- "${CONVMOTION_DATA:-$(dirname "$0")/../../shared/data/$default_data}")
 cd "$(dirname "$0")/.."
 py=tools/.venv/bin/python
 mp=build/motionpred
@@ -38,39 +53,51 @@ for f in "$py" "$mp"; do
   [ -x "$f" ] || { echo "reship.sh: $f: not found (see README.md and tools/README.md)" >&2; exit 1; }
 done
 
-old_sha=$(sha256sum weights/cmu.safetensors | cut -c1-16)
+w=$dataset.safetensors
+old_sha=none
+[ -f "weights/$w" ] && old_sha=$(sha256sum "weights/$w" | cut -c1-16)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 # Everything is written beside the repository first: a failure before the renames at the end
 # leaves the shipped files as they were.
-$py tools/export.py --checkpoint "$ckpt" --output "$tmp/cmu.safetensors"
-$py - "$replace" "$tmp/provenance.json" "${stages[@]}" <<'PY'
-import json, sys
-replace, out, paths = sys.argv[1] == "1", sys.argv[2], sys.argv[3:]
+$py tools/export.py --checkpoint "$ckpt" --output "$tmp/$w"
+$py - "$replace" "$tmp/provenance.json" "weights/$provenance" "$w" "${stages[@]}" <<'PY'
+import json, os, sys
+replace, out, old, name, paths = sys.argv[1] == "1", sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:]
 stages = [json.load(open(p)) for p in paths]
 for p, st in zip(paths, stages):  # what tools/model_card.py reads of a stage
     missing = [k for k in ("title", "command", "iters", "steps", "exported_step", "elapsed_h", "val_history")
                if k not in st]
     if missing:
         sys.exit(f"reship.sh: {p}: not a stage of tools/model_card.py (no {', '.join(missing)})")
-d = json.load(open("weights/provenance.json"))
+if os.path.exists(old):
+    d = json.load(open(old))
+elif replace:
+    d = {"about": f"The training stages of weights/{name}, oldest first; tools/model_card.py renders them "
+                  f"into its model card.", "stages": []}
+else:
+    sys.exit(f"reship.sh: {old}: not found (a first model needs --new-lineage)")
 d["stages"] = stages if replace else d["stages"] + stages
 with open(out, "w") as f:
     json.dump(d, f, indent=1)
     f.write("\n")
 PY
-$mp eval -m "$tmp/cmu.safetensors" -d "$data" --json > "$tmp/eval8.json"
-$mp eval -m "$tmp/cmu.safetensors" -d "$data" --windows 64 --json > "$tmp/eval64.json"
-$py tools/eval_fixture.py eval --model "$tmp/cmu.safetensors" --data "$data" --out "$tmp/cmu.eval.json"
-$py tools/cleanroom_eval.py --model "$tmp/cmu.safetensors" --data "$data" --motionpred "$mp"
+$mp eval -m "$tmp/$w" -d "$data" --json > "$tmp/eval8.json"
+$mp eval -m "$tmp/$w" -d "$data" --windows 64 --json > "$tmp/eval64.json"
+$py tools/eval_fixture.py eval --model "$tmp/$w" --data "$data" --out "$tmp/$dataset.eval.json"
+if [ "$dataset" = cmu ]; then  # the clean-room implementation covers the CMU protocol
+  $py tools/cleanroom_eval.py --model "$tmp/$w" --data "$data" --motionpred "$mp"
+fi
 # The C++ and Python evaluations agree (what tests/test_eval.cpp will check of the shipped pair).
-$py - "$tmp/eval8.json" "$tmp/cmu.eval.json" <<'PY'
+$py - "$tmp/eval8.json" "$tmp/$dataset.eval.json" <<'PY'
 import json, sys
 cpp, ref = (json.load(open(p)) for p in sys.argv[1:])
 worst = 0.0
 for name, entry in ref["actions"].items():
     if entry == "absent":
+        if cpp["actions"][name] != "absent":
+            sys.exit(f"reship.sh: {name}: absent in Python, evaluated in C++")
         continue
     for key in ("model", "zero_velocity"):
         for ms, v in entry[key].items():
@@ -82,22 +109,27 @@ print(f"C++ and Python evaluations agree to {worst:.2g}")
 PY
 
 # The evaluations name the file they read: the shipped path, not the temporary one.
-for f in eval8 eval64 cmu.eval; do sed -i "s#$tmp/cmu.safetensors#weights/cmu.safetensors#g" "$tmp/$f.json"; done
+for f in eval8 eval64 $dataset.eval; do sed -i "s#$tmp/$w#weights/$w#g" "$tmp/$f.json"; done
 # The card reads the weights only for their sha256 and size; the picture's title, only the file name.
-$py tools/model_card.py --weights "$tmp/cmu.safetensors" --eval "$tmp/eval8.json" --eval64 "$tmp/eval64.json" \
-  --provenance "$tmp/provenance.json" --out "$tmp/README.md"
-$mp render -m "$tmp/cmu.safetensors" -i data/samples/walking_1.txt --every 2 --start 100 --continuation \
-  -o "$tmp/quickstart-walking.png"
+$py tools/model_card.py --weights "$tmp/$w" --eval "$tmp/eval8.json" --eval64 "$tmp/eval64.json" \
+  --provenance "$tmp/provenance.json" --out "$tmp/$card"
+targets=("weights/$w" "weights/$provenance" "weights/$dataset.eval.json" "weights/$card")
+sources=("$w" provenance.json "$dataset.eval.json" "$card")
+if [ "$dataset" = cmu ]; then
+  $mp render -m "$tmp/$w" -i data/samples/walking_1.txt --every 2 --start 100 --continuation \
+    -o "$tmp/quickstart-walking.png"
+  targets+=(docs/images/quickstart-walking.png)
+  sources+=(quickstart-walking.png)
+fi
 
 # Into place: first beside each target, then one rename each.
-targets=(weights/cmu.safetensors weights/provenance.json weights/cmu.eval.json weights/README.md
-  docs/images/quickstart-walking.png)
-sources=(cmu.safetensors provenance.json cmu.eval.json README.md quickstart-walking.png)
 for i in "${!targets[@]}"; do cp "$tmp/${sources[$i]}" "${targets[$i]}.new"; done
 for i in "${!targets[@]}"; do mv -f "${targets[$i]}.new" "${targets[$i]}"; done
 
-echo "reship.sh: shipped $(sha256sum weights/cmu.safetensors | cut -c1-16)… (was $old_sha…)"
-echo "reship.sh: hand-written files that quote the previous model (its sha256 or figures) need a look:"
-grep -rl -e "$old_sha" README.md docs/ weights/ tools/*.py tests/*.cpp 2>/dev/null |
-  grep -v -e '^weights/README.md$' -e '^weights/provenance.json$' || true
+echo "reship.sh: shipped $(sha256sum "weights/$w" | cut -c1-16)… (was $old_sha…)"
+if [ "$old_sha" != none ]; then
+  echo "reship.sh: hand-written files that quote the previous model (its sha256 or figures) need a look:"
+  grep -rl -e "$old_sha" README.md docs/ weights/ tools/*.py tests/*.cpp 2>/dev/null |
+    grep -v -e "^weights/$card\$" -e "^weights/$provenance\$" || true
+fi
 echo "  and every figure of the shipped model in README.md, docs/TRAINING.md and docs/EVALUATION.md"

@@ -346,6 +346,16 @@ TEST(H36mEvaluation, SmallModelOnRealTestDataEqualsPythonReference) {
   }
 }
 
+// The shipped Human3.6M model's committed figures (weights/h36m.eval.json, written by
+// tools/eval_fixture.py eval --model weights/h36m.safetensors --out weights/h36m.eval.json).
+TEST(H36mEvaluation, ShippedModelEqualsItsCommittedPythonEvaluation) {
+  const std::string model = kRepo + "/weights/h36m.safetensors", ref = kRepo + "/weights/h36m.eval.json";
+  if (!t::file_exists(model) || !t::file_exists(ref)) GTEST_SKIP() << "no weights/h36m.safetensors + h36m.eval.json";
+  if (!have_h36m_data()) GTEST_SKIP() << "no Human3.6M data at " << kH36mData;
+  const json want = json::parse(t::read_text(ref));
+  expect_same_evaluation(run_eval_json(model, kH36mData, want["windows"].get<int>(), ev::Protocol::kH36m), want, 1e-4);
+}
+
 // The four actions whose S5 files are not all here are reported as not evaluable, naming
 // the file, and left out of the average; the other eleven are evaluated.
 TEST(H36mEvaluation, ActionsWithAMissingS5FileAreAbsentAndNamed) {

@@ -37,6 +37,30 @@ PAPER = {  # SPEC section 4, "Ours" (ConvSeq2Seq), Euler error
     "washwindow": [0.30, 0.47, 0.80, 1.01, None, 1.39],
 }
 PAPER_AVERAGE_5 = [0.33, 0.50, 0.83, 0.94, None, 1.39]
+# Human3.6M: Li et al. 2018, Tables 1 and 2, "Ours"
+PAPER_H36M = {
+    "walking": [0.33, 0.54, 0.68, 0.73, None, 0.92],
+    "eating": [0.22, 0.36, 0.58, 0.71, None, 1.24],
+    "smoking": [0.26, 0.49, 0.96, 0.92, None, 1.62],
+    "discussion": [0.32, 0.67, 0.94, 1.01, None, 1.86],
+    "directions": [0.39, 0.60, 0.80, 0.91, None, 1.45],
+    "greeting": [0.51, 0.82, 1.21, 1.38, None, 1.72],
+    "phoning": [0.59, 1.13, 1.51, 1.65, None, 1.81],
+    "posing": [0.29, 0.60, 1.12, 1.37, None, 2.65],
+    "purchases": [0.63, 0.91, 1.19, 1.29, None, 2.52],
+    "sitting": [0.39, 0.61, 1.02, 1.18, None, 1.67],
+    "sittingdown": [0.41, 0.78, 1.16, 1.31, None, 2.06],
+    "takingphoto": [0.23, 0.49, 0.88, 1.06, None, 1.40],
+    "waiting": [0.30, 0.62, 1.09, 1.30, None, 2.50],
+    "walkingdog": [0.59, 1.00, 1.32, 1.44, None, 1.92],
+    "walkingtogether": [0.27, 0.52, 0.71, 0.74, None, 1.28],
+}
+
+
+def paper_mean(actions, paper=PAPER_H36M):
+    """The paper's own figures averaged over `actions` (None where it gives none)."""
+    cols = list(zip(*[paper[a] for a in actions]))
+    return [None if any(v is None for v in c) else sum(c) / len(c) for c in cols]
 
 
 def cell(v, ci=None):
@@ -56,20 +80,25 @@ def paper_row(values):
 
 def table(report, title, with_paper, metric=""):
     """metric "" is the Euler error; "_mpjpe" the position error (keys model_mpjpe, ...)."""
+    h36m = report.get("protocol") == "h36m"
+    paper_of = PAPER_H36M if h36m else PAPER
     horizons = report["horizons_ms"]
     out = [f"### {title}", "", "| | " + " | ".join(f"{h} ms" for h in horizons) + " |",
            "|---|" + "---|" * len(horizons)]
     for action, entry in report["actions"].items():
         if entry == "absent" or isinstance(entry, str):
-            out.append(f"| **{action}** | absent: no test file in the data set |" + " |" * (len(horizons) - 1))
+            what = (f"not evaluable: no `{os.path.basename(report['absent_files'][action])}` for subject 5"
+                    if h36m else "absent: no test file in the data set")
+            out.append(f"| **{action}** | {what} |" + " |" * (len(horizons) - 1))
             continue
         ci = entry.get(f"model{metric}_ci95")
         zci = entry.get(f"zero_velocity{metric}_ci95")
         out.append(row(f"**{action}** model", entry["model" + metric], horizons, ci))
         out.append(row("zero-velocity", entry["zero_velocity" + metric], horizons, zci))
-        if with_paper and action in PAPER:
-            out.append(paper_row(PAPER[action]))
-    for key, label in (("average", "average over the actions present"),
+        if with_paper and action in paper_of:
+            out.append(paper_row(paper_of[action]))
+    for key, label in (("average", f"average over the {len(report.get('average', {}).get('actions', []))} "
+                                   f"{'evaluable ' if h36m else ''}actions" + ("" if h36m else " present")),
                        ("average_5", "average of basketball, jumping, running, soccer, walking")):
         avg = report.get(key)
         if not avg:
@@ -79,7 +108,35 @@ def table(report, title, with_paper, metric=""):
                        avg.get(f"zero_velocity{metric}_ci95")))
         if with_paper and key == "average_5":
             out.append(paper_row(PAPER_AVERAGE_5))
+        if with_paper and h36m and key == "average":
+            out.append(paper_row(paper_mean(avg["actions"])))
     return "\n".join(out)
+
+
+def verdict_h36m(report, report64=None):
+    """Issue 23, item 5: the mean over the evaluable actions against the paper's mean of its
+    own figures for them and against zero-velocity, with the 95 % half-width where known."""
+    avg = report["average"]
+    paper = paper_mean(avg["actions"])
+    lines = []
+    for h, p in zip(report["horizons_ms"], paper):
+        ours, zero = avg["model"][str(h)], avg["zero_velocity"][str(h)]
+        half = (report64 or {}).get("average", {}).get("model_ci95", {}).get(str(h))
+        parts = [f"{h} ms: {ours:.3f}"]
+        if p is not None:
+            if ours <= p:
+                parts.append(f"at or below the paper's {p:.3f}")
+            else:
+                gap = ours - p
+                within = half is not None and gap < half
+                parts.append(f"ABOVE the paper's {p:.3f} by {gap:.3f}" +
+                             (f", inside the 95 % half-width {half:.3f} of the 64-window mean" if within else ""))
+        parts.append(("below" if ours < zero else "NOT below") + f" zero-velocity {zero:.3f}")
+        if report64:
+            m64 = report64["average"]["model"][str(h)]
+            parts.append(f"64 windows: {m64:.3f} ± {half:.3f}" if half is not None else f"64 windows: {m64:.3f}")
+        lines.append("- " + ", ".join(parts))
+    return "\n".join(lines)
 
 
 def verdict(report):
@@ -116,7 +173,8 @@ def stage_from_run(status_path, log_path, title, exported_step, init_sha=None, e
     log = open(log_path).read().splitlines()
     start = next(l for l in log if "start: {" in l)
     a = ast.literal_eval(start.split("start: ", 1)[1])
-    flags = ["--no-adversarial" if not a["adversarial"] else "--adversarial"]
+    flags = (["--dataset h36m"] if a.get("dataset") == "h36m" else []) + [
+        "--no-adversarial" if not a["adversarial"] else "--adversarial"]
     if a.get("init_from"):
         flags.append(f"--init-from {a['init_from']}")
     a.setdefault("l2_on", "all")  # runs from before the flag penalised the biases too (train.py's resume)
@@ -130,7 +188,8 @@ def stage_from_run(status_path, log_path, title, exported_step, init_sha=None, e
                                ("threads", "--threads", None), ("val_every", "--val-every", 1000),
                                ("val_windows", "--val-windows", 8), ("speeds", "--speeds", ""),
                                ("extra_walking", "--extra-walking", 0.0)):
-        if key == "data" and os.path.normpath(a.get(key, "")).endswith(os.path.join("shared", "data", "cmu_mocap")):
+        if key == "data" and os.path.normpath(a.get(key, "")).endswith(
+                tuple(os.path.join("shared", "data", d) for d in ("cmu_mocap", "h36m"))):
             continue  # the default root, wherever the checkout is
         if key == "adv_weight" and not a.get("adversarial"):
             continue
@@ -195,6 +254,82 @@ def training_section(prov, cpu):
     return "\n".join(out)
 
 
+def h36m_card(args, sha, size, report8, report64, prov, cpu, total_h):
+    last = prov["stages"][-1]
+    name = os.path.basename(args.weights)
+    absent = report8.get("absent_files", {})
+    card = f"""# weights/h36m.safetensors: ConvSeq2Seq for Human3.6M
+
+A format-v1 model (docs/FORMAT.md) of the convolutional sequence-to-sequence network
+(Li et al., CVPR 2018) for Human3.6M, the dataset of the paper's Tables 1 and 2, trained
+with the reference PyTorch module (`tools/reference.py`) by `tools/train.py --dataset h36m`
+and exported by `tools/export.py`. This card is written by `tools/model_card.py`: every
+evaluation figure is what `motionpred eval` printed, and the validation table is the run's
+own record, kept in `weights/h36m.provenance.json`.
+
+**Licence.** Trained on Human3.6M (vision.imar.ro/human3.6m), whose licence allows academic
+research only: this model is for research use. No Human3.6M data is in this repository;
+the weights hold the training set's per-dimension mean and standard deviation (the
+normalization every format-v1 model carries).
+
+| | |
+|---|---|
+| file | `weights/{name}`, {size:,} bytes |
+| sha256 | `{sha}` |
+| network | SAME padding, D = 54 of 99 raw dims, seed 50 frames (long-term encoder: first 49), window 20, channels 64/128/128, hidden 512, decoder 512, 5,925,061 parameters |
+| classes | walking, eating, smoking, discussion, directions, greeting, phoning, posing, purchases, sitting, sittingdown, takingphoto, waiting, walkingdog, walkingtogether (the original's order; long-term encoder logits, trained with cross-entropy weight {last.get("cls_weight")}) |
+| frames | 40 ms apart (the 50 Hz files' every second row) |
+
+## Training
+
+- Data: `../shared/data/h36m`, subjects 1, 6, 7, 8, 9 and 11 (166 files, 360,168 raw frames;
+  subjects 7 and 9 lack some files, see that folder's README). Normalization statistics
+  from all raw frames of those files; dims with std < 1e-4 unused (D = 54).
+- Validation (never subject 5): subject 11, sub-action 2 of each action (15 files), held out
+  of training; 8 windows a file drawn as the test protocol draws them within a sub-action;
+  the mean Euler error over 80..1000 ms. Training windows come from the other 151 files.
+- Recipe: Adam, batch 16, 75-frame windows from a random training file, eta = 0.95 window
+  mixing, dropout, L2 0.001 * sum(w^2) / 2 on the weights, MSE over the 25 predicted frames,
+  plus the class cross-entropy (weight {last.get("cls_weight")}); adversarial regularizer
+  {"on" if last.get("adversarial") else "off"}; the learning rate and step count of the
+  stage below (docs/TRAINING.md says why they differ from the original's 5e-5 x 20,000).
+- {len(prov["stages"])} stage(s), {total_h:.1f} h of training in all:
+
+{training_section(prov, cpu)}
+## Evaluation (docs/EVALUATION.md, `motionpred eval`)
+
+`build/motionpred eval -m weights/h36m.safetensors -d ../shared/data/h36m` (subject 5, the
+SRNN seeds: 8 windows per action alternating between its two sub-actions; Euler-angle error
+in radians). {len(absent)} of the 15 actions are not evaluable here because one of their
+subject-5 files is missing ({", ".join(f"{a}: `{os.path.basename(p)}`" for a, p in absent.items())}); they are
+never estimated from the other file.
+
+{table(report8, "8 windows (the paper's protocol)", True)}
+
+Against the targets (the mean over the {len(report8["average"]["actions"])} evaluable actions, against the
+paper's mean of its own figures for the same actions and against zero-velocity):
+
+{verdict_h36m(report8, report64)}
+"""
+    if report64:
+        card += f"""
+With 64 windows per action (`--windows 64`), mean ± 95% interval:
+
+{table(report64, "64 windows", False)}
+"""
+    card += f"""
+The mean per-joint position error (Human3.6M skeleton, millimetres; root position and
+rotation removed; the paper reports no such figure):
+
+{table(report8, "Position error, 8 windows", False, "_mpjpe")}
+
+`weights/h36m.eval.json` holds the same protocol computed by the Python reference
+(`tools/eval_fixture.py eval --model weights/h36m.safetensors --out weights/h36m.eval.json`);
+`tests/test_eval.cpp` checks that the C++ evaluation equals it within 1e-4.
+"""
+    return card
+
+
 def main():
     if len(sys.argv) > 1 and sys.argv[1] == "stage":
         ap = argparse.ArgumentParser(prog="model_card.py stage")
@@ -226,6 +361,11 @@ def main():
     last = prov["stages"][-1]
     cpu = machine()  # for stages recorded before they named their machine
     total_h = sum(st["elapsed_h"] for st in prov["stages"])
+    if report8.get("protocol") == "h36m":
+        with open(args.out, "w") as f:
+            f.write(h36m_card(args, sha, size, report8, report64, prov, cpu, total_h))
+        print(f"wrote {args.out}")
+        return
     mirrored = [i + 1 for i, st in enumerate(prov["stages"]) if st.get("mirror")]
     mirror_text = ("" if not mirrored else f"""
   Stage {", ".join(map(str, mirrored))} also trains on every file's left-right reflection
