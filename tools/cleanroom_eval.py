@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""A second, clean-room implementation of the CMU evaluation protocol (SPEC section 4).
+"""A second, clean-room implementation of the CMU evaluation protocol (docs/EVALUATION.md).
 
-Written from SPEC sections 3 and 4 alone, by a session that had not read `tools/eval.py`,
+Written from docs/FORMAT.md (normalization) and docs/EVALUATION.md alone, by a session that had not read `tools/eval.py`,
 `tools/data.py` or `src/evaluation.cpp`, so that a misreading of the protocol shared by
 those two cannot hide here. It needs only numpy and the built CLI: the window draws come
-from numpy's RandomState, the error from the SPEC's Rodrigues and Euler formulas. The
+from numpy's RandomState, the error from the specification's Rodrigues and Euler formulas. The
 forecasts come from `motionpred predict` (raw frames in, raw frames out): this checks the
 protocol, not the network, which the parity tests check against the PyTorch reference. It
 then runs `motionpred eval --json --per-window` and compares every cell (model and
@@ -48,7 +48,7 @@ def read_safetensors(path):
 
 
 def expmap_to_euler(r):
-    """r: (N, 3) exp-maps -> (N, 3) Euler angles, SPEC section 4's conventions."""
+    """r: (N, 3) exp-maps -> (N, 3) Euler angles, docs/EVALUATION.md's conventions."""
     theta = np.linalg.norm(r, axis=1)
     k = r / np.maximum(theta, EPS)[:, None]
     K = np.zeros((r.shape[0], 3, 3))
@@ -59,7 +59,7 @@ def expmap_to_euler(r):
     E = np.zeros_like(r)
     r02 = R[:, 0, 2]
     regular = (r02 != 1) & (r02 != -1)
-    E2 = -np.arcsin(r02[regular])  # no clipping, as in the SPEC (a NaN fails the comparison)
+    E2 = -np.arcsin(r02[regular])  # no clipping, as the specification says (a NaN fails the comparison)
     c = np.cos(E2)
     E[regular, 0] = np.arctan2(R[regular, 1, 2] / c, R[regular, 2, 2] / c)
     E[regular, 1] = E2

@@ -606,8 +606,8 @@ def write_doc(path, r):
         add("")
     add("## GFLOP/s")
     add("")
-    add("Naive-equivalent: 2 x the naive multiply-add count (every short-term window from scratch, SPEC "
-        "section 1) x batch / median time, the same yardstick for all four. " + r["executed_note"])
+    add("Naive-equivalent: 2 x the naive multiply-add count (every short-term window from scratch, "
+        "docs/MODEL.md) x batch / median time, the same yardstick for all four. " + r["executed_note"])
     add("")
     ex = r.get("executed_macs") or {}
     add("| batch | threads | " + " | ".join(LABEL[rt] for rt in RUNTIMES) + (" | motionpred executed |" if ex else " |"))
@@ -688,7 +688,7 @@ def fma_peak_text(r):
 
 def batch1_bound(r, ratio):
     """What keeps batch 1 from a fifth of the fastest peer, in this run's own figures."""
-    text = ("What bounds batch 1: the exact forecast executes only the distinct conv rows (SPEC section 1), "
+    text = ("What bounds batch 1: the exact forecast executes only the distinct conv rows (docs/MODEL.md), "
             "but every one of them, the long-term encoder once and the fully connected layers every step, "
             "in float32.")
     macs = r.get("executed_macs", {}).get(1)
@@ -769,7 +769,7 @@ def write_roofline(add, r):
     add(f"Each component's kernels timed alone at its shape, times how often a {s['horizon']}-frame forecast runs "
         "it: the plain path (im2col + OpenBLAS + leaky ReLU) encodes every short-term window from scratch; the exact "
         "incremental path (the engine's kernel) computes each distinct conv row once (counts from the stride-2 "
-        "overlap of SPEC section 1; rows of one layer timed as `row` shapes, though the engine batches a block of "
+        "overlap of docs/MODEL.md; rows of one layer timed as `row` shapes, though the engine batches a block of "
         "windows into one call per layer). The measured forecast is `forecast/h25/b<B>/t1` of the same benchmark run (public API, "
         "whatever the engine does now). 'Other' = measured − modelled: normalization, window shifts, "
         "denormalization, bias adds, call overhead, and cache effects the isolated kernels do not see.")

@@ -1,4 +1,4 @@
-"""Reference figures for `motionpred eval` (SPEC section 4), computed in Python.
+"""Reference figures for `motionpred eval` (docs/EVALUATION.md), computed in Python.
 
     tools/.venv/bin/python tools/eval_fixture.py
         writes tests/fixtures/eval/cmu_small.safetensors (a small random CMU-shaped model,

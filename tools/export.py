@@ -1,4 +1,4 @@
-"""Read and write convmotion weights files (format v1, SPEC.md section 2).
+"""Read and write convmotion weights files (format v1, docs/FORMAT.md).
 
     save(path, model, norm, cfg)     write format v1 (safetensors)
     load(path) -> (model, norm, cfg) read it back, checking every shape
@@ -42,7 +42,7 @@ from reference import Config, ConvSeq2Seq, Normalization  # noqa: E402
 
 FORMAT = "convmotion"
 FORMAT_VERSION = "1"
-# SPEC section 2: the config keys every format-v1 file holds (readers ignore others).
+# docs/FORMAT.md: the config keys every format-v1 file holds (readers ignore others).
 REQUIRED_CONFIG_KEYS = ("raw_dim", "input_dim", "seed_length", "long_frames", "window", "channels", "kernel",
                         "stride", "padding", "leaky_slope", "hidden", "decoder_hidden", "classes", "frame_ms",
                         "dataset")
@@ -70,7 +70,7 @@ def _check_norm(norm: Normalization, cfg: Config):
     unused = np.setdiff1d(np.arange(cfg.raw_dim), d)
     off = unused[norm.std[unused] != 1.0]
     if off.size:
-        raise ValueError(f"norm.std of unused dim {int(off[0])} is {norm.std[off[0]]}, SPEC section 2 stores 1.0")
+        raise ValueError(f"norm.std of unused dim {int(off[0])} is {norm.std[off[0]]}, docs/FORMAT.md stores 1.0")
 
 
 def tensors_of(model: ConvSeq2Seq, norm: Normalization, cfg: Config) -> dict:
@@ -149,7 +149,7 @@ def load(path):
         if not isinstance(d, dict):
             raise ValueError(f"{path}: __metadata__.config must be a JSON object")
         missing = [k for k in REQUIRED_CONFIG_KEYS if k not in d]
-        if missing:  # as the C++ loader: no defaults for what SPEC section 2 requires
+        if missing:  # as the C++ loader: no defaults for what docs/FORMAT.md requires
             raise ValueError(f"{path}: config is missing key '{missing[0]}'")
         cfg = Config.from_json(d)
         t = {k: f.get_tensor(k) for k in f.keys()}

@@ -26,7 +26,7 @@ import re
 import subprocess
 import sys
 
-PAPER = {  # SPEC section 4, "Ours" (ConvSeq2Seq), Euler error
+PAPER = {  # docs/EVALUATION.md, "Ours" (ConvSeq2Seq), Euler error
     "basketball": [0.37, 0.62, 1.07, 1.18, None, 1.95],
     "basketball_signal": [0.32, 0.59, 1.04, 1.24, None, 1.96],
     "directing_traffic": [0.25, 0.56, 0.89, 1.00, None, 2.04],
@@ -382,7 +382,7 @@ def main():
 
     card = f"""# weights/cmu.safetensors: ConvSeq2Seq for CMU motion capture
 
-A format-v1 model (SPEC section 2) of the convolutional sequence-to-sequence network
+A format-v1 model (docs/FORMAT.md) of the convolutional sequence-to-sequence network
 (Li et al., CVPR 2018) for the CMU motion-capture subset, trained with the reference
 PyTorch module (`tools/reference.py`) by `tools/train.py` and exported by `tools/export.py`.
 This card is written by `tools/model_card.py` from the files named in its docstring:
@@ -402,7 +402,7 @@ validation table is that run's own record, kept in `weights/provenance.json`.
 - Data: `../shared/data/cmu_mocap/train/`, the 7 actions with training files (33,794 raw
   frames; `directing_traffic` has only files 1 and 4; `washwindow` has no training data at
   all). Normalization statistics from all raw training frames; dims with std < 1e-4 unused.{mirror_text}
-- Recipe (SPEC section 5): Adam 5e-5 (x0.99 every 10,000 steps), batch 16, 75-frame
+- Recipe (docs/TRAINING.md, the original recipe): Adam 5e-5 (x0.99 every 10,000 steps), batch 16, 75-frame
   windows from a random training file, eta = 0.95 window mixing, dropout, L2
   0.001 * sum(w^2) / 2 on every weight and on the FC biases (`--l2-on all`: the first run
   predates the flag; the original penalises weights only, which is now the default), MSE
@@ -411,13 +411,13 @@ validation table is that run's own record, kept in `weights/provenance.json`.
 - {len(prov["stages"])} stage(s), {total_h:.1f} h of training in all; each stage below, from
   `weights/provenance.json` (`tools/model_card.py stage` writes a stage from a run's
   `status.json` and `train.log`).
-- Validation (never the test files): the SPEC-4 protocol on the 18 `test/walking_extra`
+- Validation (never the test files): the paper's protocol (docs/EVALUATION.md) on the 18 `test/walking_extra`
   files, mean Euler error over 80..1000 ms.
 - Where this differs from the original code, the runs that were tried, and the class
   weight's effect on the forecast error (none measurable): [docs/TRAINING.md](../docs/TRAINING.md).
 
 {training_section(prov, cpu)}
-## Evaluation (SPEC section 4, `motionpred eval`)
+## Evaluation (docs/EVALUATION.md, `motionpred eval`)
 
 `build/motionpred eval -m weights/cmu.safetensors -d ../shared/data/cmu_mocap` (Euler-angle
 error in radians; 8 windows per action as in the paper, so single cells are noisy):
@@ -461,7 +461,7 @@ mm; root position and rotation removed; the paper reports no such figure):
   windows are drawn from only {running_possible} possible starts, {running_distinct} of them distinct (a repeated
   window counts each time it is drawn, as in the protocol).
 - 8 windows per action make single cells noisy (see the 64-window table).
-- What the network reads of a seed (the SPEC's valid-padding geometry at D = 70, pinned by
+- What the network reads of a seed (the specification's valid-padding geometry at D = 70, pinned by
   `WhatTheNetworkSees.CmuGeometryNeverReadsTheLastThreeDimsAndReadsFrame48FromStep3On`):
   neither encoder reads the last three normalized dims (raw columns 111-113, joint 36's
   exp-map; joint 37's columns 114-116 are not among the used dims at all), which follow the

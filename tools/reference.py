@@ -1,11 +1,11 @@
-"""PyTorch reference of the convolutional seq2seq motion model (SPEC.md section 1).
+"""PyTorch reference of the convolutional seq2seq motion model (docs/MODEL.md).
 
 This module is the ground truth the C++ engine is checked against (through the
 fixtures written by tools/make_fixtures.py) and the model that tools/train.py
 trains. Interface:
 
-    Config          format-v1 config (SPEC section 2); to_json / from_json
-    Normalization   per-dimension mean/std, dims_to_use (SPEC section 3)
+    Config          format-v1 config (docs/FORMAT.md); to_json / from_json
+    Normalization   per-dimension mean/std, dims_to_use (docs/FORMAT.md, normalization)
     CEM             convolutional encoding module
     ConvSeq2Seq     the full model; state_dict keys == format-v1 tensor names
     forecast_raw    raw-space forecast (normalize -> model in eval -> denormalize)
@@ -32,7 +32,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 from torch import Tensor
 
-STD_EPS = 1e-4  # dims whose std is below this are unused (SPEC section 3)
+STD_EPS = 1e-4  # dims whose std is below this are unused (docs/FORMAT.md, normalization)
 
 
 # --------------------------------------------------------------------------- config

@@ -83,7 +83,7 @@ def test_cmu_shaped_stand_in(tmp_path):
     compare.make_cmu_shaped_model(str(path))
     model, norm, cfg = export.load(str(path))
     assert (cfg.raw_dim, cfg.input_dim, cfg.padding, len(cfg.classes)) == (117, 70, "valid", 8)
-    assert sum(p.numel() for p in model.parameters()) == 3373390  # SPEC section 1
+    assert sum(p.numel() for p in model.parameters()) == 3373390  # docs/MODEL.md
     assert len(norm.dims_to_use) == 70 and np.all(np.diff(norm.dims_to_use) > 0)
     seeds, source = compare.make_seeds(norm, cfg, 5, str(tmp_path / "no-data"))
     assert seeds.shape == (5, 50, 117) and source.startswith("synthetic")

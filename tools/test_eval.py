@@ -1,4 +1,4 @@
-"""Tests for tools/eval.py: the SPEC-4 randint replication claim and the Euler
+"""Tests for tools/eval.py: the docs/EVALUATION.md randint replication claim and the Euler
 conversion. Run: tools/.venv/bin/python -m pytest tools/test_eval.py  (or directly)."""
 import math
 import os
@@ -39,7 +39,7 @@ class MT19937:
 
 
 def spec_randint(gen, low, high):
-    """SPEC 4: r = high - 1 - low; mask = smallest 2^k - 1 >= r; draw, AND, redraw while > r."""
+    """docs/EVALUATION.md: r = high - 1 - low; mask = smallest 2^k - 1 >= r; draw, AND, redraw while > r."""
     r = high - 1 - low
     if r == 0:
         return low

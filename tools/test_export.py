@@ -1,4 +1,4 @@
-"""Round-trip checks of tools/export.py (format v1, SPEC.md section 2).
+"""Round-trip checks of tools/export.py (format v1, docs/FORMAT.md).
 
 Run: tools/.venv/bin/python -m pytest tools/test_export.py -q   (not part of CI)
 """

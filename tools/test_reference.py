@@ -1,4 +1,4 @@
-"""Checks of tools/reference.py against SPEC.md section 1 (shapes, parameter counts,
+"""Checks of tools/reference.py against docs/MODEL.md (shapes, parameter counts,
 padding) and against an independent naive NumPy implementation.
 
 Run: tools/.venv/bin/python -m pytest tools/test_reference.py -q
@@ -28,7 +28,7 @@ def n_params(m):
     return sum(p.numel() for p in m.parameters())
 
 
-# ------------------------------------------------------------------ SPEC shape table
+# ------------------------------------------------------------------ the shape table of docs/MODEL.md
 @pytest.mark.parametrize("cfg,frames,convs,flat,fc_out", [
     (CMU, 49, [(24, 32, 64), (12, 13, 128), (6, 4, 128)], 3072, 520),
     (CMU, 20, [(10, 32, 64), (5, 13, 128), (2, 4, 128)], 1024, 512),

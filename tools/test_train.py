@@ -67,7 +67,7 @@ def test_init_from_a_format_v1_file_copies_its_weights_and_checks_its_statistics
     src = ConvSeq2Seq(cfg)
     mean, std = np.linspace(-1, 1, 9), np.linspace(0.5, 2, 9)
     dims = np.array([0, 1, 3, 4, 6, 8], np.int64)
-    std[[2, 5, 7]] = 1.0  # unused dims: stored as 1.0 (SPEC section 2)
+    std[[2, 5, 7]] = 1.0  # unused dims: stored as 1.0 (docs/FORMAT.md)
     path = str(tmp_path / "m.safetensors")
     X.save(path, src, Normalization(mean, std, dims), cfg)
     norm = {"mean": mean.tolist(), "std": std.tolist(), "dims_to_use": dims.tolist()}

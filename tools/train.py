@@ -1,4 +1,4 @@
-"""Train the CMU ConvSeq2Seq reference model (SPEC section 5).
+"""Train the CMU ConvSeq2Seq reference model (docs/TRAINING.md, the original recipe).
 
 Recipe (the original code's, for CMU):
   * valid padding, D = 70, classes = data.ACTIONS (fixed order: basketball,
@@ -15,14 +15,14 @@ Recipe (the original code's, for CMU):
     10,000 steps of the shipped model used it); the generator's penalty covers the
     generator, the discriminator's penalty covers the discriminator;
   * loss = MSE over the 25 predicted frames (mean over frames and dims)
-           + 0.01 x adversarial generator loss (--adversarial, SPEC's discriminator)
+           + 0.01 x adversarial generator loss (--adversarial, the original's discriminator, docs/TRAINING.md)
            + cls_weight x cross-entropy of the long-term encoder's class logits
              (not in the original, which never trained the logits; --cls-weight).
   With --adversarial every iteration is one discriminator step and one generator step
   on fresh batches.
 
 Validation (every --val-every steps) never touches the 8 actions' test files: it runs
-the SPEC-4 protocol (8 windows per file, or --val-windows, RandomState(1234567890) per file) on every
+the paper's protocol (docs/EVALUATION.md) (8 windows per file, or --val-windows, RandomState(1234567890) per file) on every
 test/walking_extra/*.txt file (material the original code does not load), and reports
 the mean Euler error over 80..1000 ms (frames 1,3,7,9,13,24) averaged over the files.
 best.pt keeps the best such checkpoint. The 8-window figure swings by 0.02-0.04 between
@@ -72,7 +72,7 @@ SEED_LEN, HORIZON = 50, 25
 
 
 class Discriminator(nn.Module):
-    """SPEC 5: CEM (128, 256, 256) over the 75-frame sequence -> 512, ReLU, concat one-hot
+    """docs/TRAINING.md: CEM (128, 256, 256) over the 75-frame sequence -> 512, ReLU, concat one-hot
     action, FC 256 + ReLU, FC 1 logit."""
 
     def __init__(self, cfg: Config, frames: int = SEED_LEN + HORIZON):
