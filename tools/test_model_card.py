@@ -62,3 +62,26 @@ def test_stage_from_run_records_the_ema_figures_from_the_log_and_which_checkpoin
     with pytest.raises(SystemExit, match="no EMA validation at step 1000"):  # no EMA figure to export there
         model_card.stage_from_run(str(tmp_path / "status.json"), str(tmp_path / "train.log"), "t", 1000,
                                   exported="ema")
+
+
+def test_h36m_verdict_compares_the_mean_with_the_papers_mean_over_the_same_actions():
+    acts = ["walking", "eating"]
+    paper = model_card.paper_mean(acts)
+    assert paper[0] == pytest.approx((0.33 + 0.22) / 2) and paper[4] is None  # no 560 ms figure
+    ms = [80, 160, 320, 400, 560, 1000]
+
+    def cells(vals):
+        return {str(h): v for h, v in zip(ms, vals)}
+
+    report = {"protocol": "h36m", "horizons_ms": ms, "average": {
+        "actions": acts, "model": cells([0.27, 0.46, 0.60, 0.75, 0.9, 1.10]),
+        "zero_velocity": cells([0.33, 0.58, 0.86, 1.00, 1.2, 1.35])}}
+    r64 = {"average": {"model": cells([0.28, 0.45, 0.61, 0.73, 0.9, 1.08]),
+                       "model_ci95": cells([0.02, 0.03, 0.05, 0.06, 0.07, 0.09])}}
+    lines = model_card.verdict_h36m(report, r64).splitlines()
+    assert lines[0].startswith("- 80 ms: 0.270, ABOVE the paper's 0.275") is False  # 0.27 < 0.275
+    assert "at or below the paper's 0.275" in lines[0] and "below zero-velocity 0.330" in lines[0]
+    # 400 ms: 0.75 against (0.73 + 0.71) / 2 = 0.72: above by 0.03, inside the 64-window half-width 0.06
+    assert "ABOVE the paper's 0.720 by 0.030, inside the 95 % half-width 0.060" in lines[3]
+    assert "64 windows: 0.730 ± 0.060" in lines[3]
+    assert len(lines) == 6 and "560 ms: 0.900, below zero-velocity" in lines[4]
