@@ -144,7 +144,7 @@ std::string gemm_kernel() { return convmotion::kernels::gemm_kernel_name(convmot
 void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ordered_json settings, const Stats& s,
             int sequences_per_call, const std::vector<double>& samples, double executed_flops_per_call = -1.0) {
   const double per_sequence = s.median / sequences_per_call;
-  // Naive count (SPEC section 1): every short-term window encoded from scratch.
+  // Naive count (docs/MODEL.md): every short-term window encoded from scratch.
   const double naive_flops = 2.0 * static_cast<double>(model.multiply_adds(o.horizon)) * sequences_per_call;
   const double gflops_naive = naive_flops / (s.median * 1e-3) / 1e9;
   const double gflops_executed = executed_flops_per_call / (s.median * 1e-3) / 1e9;
@@ -174,7 +174,7 @@ void report(const BenchOptions& o, const convmotion::Model& model, nlohmann::ord
             << fmt(s.max, 3) << ")\n"
             << "per sequence     " << fmt(per_sequence, 4) << " ms\n"
             << "GFLOP/s          " << fmt(gflops_naive, 2)
-            << " naive-equivalent (SPEC section 1 count, every window from scratch)\n";
+            << " naive-equivalent (docs/MODEL.md count, every window from scratch)\n";
   if (executed_flops_per_call >= 0)
     std::cout << "GFLOP/s          " << fmt(gflops_executed, 2) << " executed ("
               << fmt(executed_flops_per_call / 1e6, 1) << " MFLOP a call, "

@@ -1,4 +1,4 @@
-// motionpred eval: the paper's evaluation protocol (SPEC section 4) on a dataset folder.
+// motionpred eval: the paper's evaluation protocol (docs/EVALUATION.md) on a dataset folder.
 #include <algorithm>
 #include <iostream>
 #include <memory>

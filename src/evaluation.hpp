@@ -1,4 +1,4 @@
-// The paper's evaluation protocol (SPEC section 4): window draws identical to numpy's
+// The paper's evaluation protocol (docs/EVALUATION.md): window draws identical to numpy's
 // legacy RandomState, exp-map -> rotation -> Euler, the dims rule and the per-frame error,
 // for the CMU and Human3.6M test layouts. Library-internal (used by `motionpred eval` and
 // the tests); every piece of the protocol is a separate function so it can be tested alone.
@@ -34,7 +34,7 @@ constexpr uint32_t kProtocolSeed = 1234567890;
 // Rodrigues, as the original: theta = |r|, k = r / max(theta, FLT_EPSILON),
 // R = I + sin(theta) K + (1 - cos(theta)) K^2 with K = skew(k). R is row-major.
 void expmap_to_rotmat(const double r[3], double R[9]);
-// The original's rotmat2euler (SPEC section 4), including its exact R[0][2] == +-1 branches.
+// The original's rotmat2euler (docs/EVALUATION.md), including its exact R[0][2] == +-1 branches.
 // Writes (E1, E2, E3).
 void rotmat_to_euler(const double R[9], double euler[3]);
 // One raw frame (raw_dim values, raw_dim % 3 == 0): every 3-vector at offsets 0, 3, ...
@@ -99,7 +99,7 @@ class Metric {
 // over the window's ground-truth frames (seed and target) exceeds 1e-4, per-frame distance.
 std::unique_ptr<Metric> make_euler_metric();
 // The metrics an evaluation reports, in order; the Euler metric first (its JSON keys are the
-// bare predictor names, SPEC section 4). A further metric (3D joint positions, say) is one
+// bare predictor names, docs/EVALUATION.md). A further metric (3D joint positions, say) is one
 // more Metric appended here: every table, average, interval and JSON entry follows.
 std::vector<std::unique_ptr<Metric>> protocol_metrics(Protocol p);
 

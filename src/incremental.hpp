@@ -1,4 +1,4 @@
-// Exact incremental inference (SPEC section 1, last paragraph).
+// Exact incremental inference (docs/MODEL.md, "What an exact implementation may skip").
 //
 // A conv row of an encoder is a function of the frames under its receptive field. Rows that
 // touch no zero padding ("interior" rows) are keyed by the absolute index of their first

@@ -1,4 +1,4 @@
-// The plain forward pass of SPEC section 1, every window encoded from scratch, top to bottom:
+// The plain forward pass of docs/MODEL.md, every window encoded from scratch, top to bottom:
 //   z_long, logits = LongTermEncoder(X[0 .. long_frames))            once per forecast
 //   window         = X[seed_length - window .. seed_length)
 //   repeat H times:

@@ -1,4 +1,4 @@
-// The evaluation protocol (SPEC section 4): numpy-identical window draws, the Euler
+// The evaluation protocol (docs/EVALUATION.md): numpy-identical window draws, the Euler
 // conversion, the dims rule, the whole CMU evaluation against a Python reference, the H3.6M
 // layout on a synthetic dataset, and the CLI's errors.
 #include <gtest/gtest.h>
@@ -852,6 +852,28 @@ TEST(EvalCli, H36mProtocolComesFromTheModelsDataset) {
   const t::CommandResult r = cli.eval("--model " + fx.model + " --data " + fx.data() + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(json::parse(r.out)["protocol"], "h36m");
+}
+
+// A Human3.6M user's commands on a subject-5 file as distributed (.txt.gz): the forecast of
+// 99-value poses and the 32-joint drawing.
+TEST(EvalCli, PredictAndRenderReadAnH36mGzipFile) {
+  Cli cli;
+  REQUIRE_CLI(cli);
+  if (!have_h36m_data()) GTEST_SKIP() << "no Human3.6M data at " << kH36mData;
+  t::TempDir dir;
+  const std::string in = kH36mData + "/S5/walking_1.txt.gz", out = dir.path("w.forecast.csv");
+  const t::CommandResult p = t::run_command(cli.exe + " predict -q -m " + kH36mSmallModel + " -i " + in +
+                                            " --every 2 --start 300 --continuation -o " + out);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const std::string text = t::read_text(out);
+  EXPECT_EQ(count_lines(text), 25);
+  EXPECT_EQ(std::count(text.begin(), text.begin() + static_cast<ptrdiff_t>(text.find('\n')), ','), 98);
+  const t::CommandResult r = t::run_command(cli.exe + " render -m " + kH36mSmallModel + " -i " + in +
+                                            " --every 2 --start 300 --continuation -o " + dir.path("w.svg"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string svg = t::read_text(dir.path("w.svg"));
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("walking_1.txt.gz"), std::string::npos);
 }
 
 TEST(EvalCli, BadWindowsValueIsAUsageError) {

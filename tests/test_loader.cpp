@@ -187,7 +187,7 @@ TEST_F(Loader, FixturesLoad) {
     EXPECT_NO_THROW(Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/" + name + ".safetensors")) << name;
 }
 
-// Readers ignore unknown config keys (SPEC section 2), nested ones included.
+// Readers ignore unknown config keys (docs/FORMAT.md), nested ones included.
 TEST_F(Loader, UnknownConfigKeysAreIgnored) {
   TensorFileSpec spec = valid();
   spec.config["future_key"] = "x";
