@@ -620,48 +620,42 @@ TEST_F(Loader, WrongDtype) {
   expect_rejected(write(spec), {"tensor 'norm.std': dtype F32 expected, got I32"});
 }
 
-TEST_F(Loader, ConfigHiddenDisagreesWithTensors) {
-  json c = testing::small_config();
-  c["hidden"] = 9;
-  expect_config_rejected(c, {"tensor 'long.fc.weight': shape [11, 30] expected from the config, got [10, 30]"});
-}
-
-TEST_F(Loader, ConfigDecoderHiddenDisagreesWithTensors) {
-  json c = testing::small_config();
-  c["decoder_hidden"] = 7;
-  expect_config_rejected(c, {"tensor 'decoder.fc1.weight': shape [7, 16] expected from the config, got [6, 16]"});
-}
-
-TEST_F(Loader, ConfigChannelsDisagreeWithTensors) {
-  json c = testing::small_config();
-  c["channels"] = {3, 4, 6};
-  expect_config_rejected(c,
-                         {"tensor 'long.conv3.weight': shape [6, 4, 2, 7] expected from the config, got [5, 4, 2, 7]"});
-}
-
-TEST_F(Loader, ConfigInputDimDisagreesWithTensors) {
-  json c = testing::small_config();
-  c["input_dim"] = 44;  // same conv geometry, so the decoder is the first to disagree
-  expect_config_rejected(c, {"tensor 'decoder.fc2.weight': shape [44, 6] expected from the config, got [45, 6]"});
-}
-
-TEST_F(Loader, ConfigRawDimDisagreesWithTensors) {
-  json c = testing::small_config();
-  c["raw_dim"] = 47;
-  expect_config_rejected(c, {"tensor 'norm.mean': shape [47] expected from the config, got [48]"});
-}
-
-TEST_F(Loader, ConfigClassesDisagreeWithTensors) {
-  json c = testing::small_config();
-  c["classes"] = {"a", "b", "c"};
-  expect_config_rejected(c, {"tensor 'long.fc.weight': shape [11, 30] expected from the config, got [10, 30]"});
-}
-
-TEST_F(Loader, ConfigKernelDisagreesWithTensors) {
-  json c = testing::small_config();
-  c["kernel"] = {2, 5};
-  expect_config_rejected(c,
-                         {"tensor 'long.conv1.weight': shape [3, 1, 2, 5] expected from the config, got [3, 1, 2, 7]"});
+// Each config size the tensors also carry, set to a value they contradict: the first tensor
+// whose shape disagrees is named with both shapes.
+TEST_F(Loader, ConfigSizesThatDisagreeWithTheTensorsNameTheFirstTensorAndBothShapes) {
+  struct Case {
+    const char* what;
+    const char* key;
+    json value;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"hidden", "hidden", 9, "tensor 'long.fc.weight': shape [11, 30] expected from the config, got [10, 30]"},
+      {"decoder_hidden", "decoder_hidden", 7,
+       "tensor 'decoder.fc1.weight': shape [7, 16] expected from the config, got [6, 16]"},
+      {"channels",
+       "channels",
+       {3, 4, 6},
+       "tensor 'long.conv3.weight': shape [6, 4, 2, 7] expected from the config, got [5, 4, 2, 7]"},
+      // same conv geometry, so the decoder is the first to disagree
+      {"input_dim", "input_dim", 44,
+       "tensor 'decoder.fc2.weight': shape [44, 6] expected from the config, got [45, 6]"},
+      {"raw_dim", "raw_dim", 47, "tensor 'norm.mean': shape [47] expected from the config, got [48]"},
+      {"classes",
+       "classes",
+       {"a", "b", "c"},
+       "tensor 'long.fc.weight': shape [11, 30] expected from the config, got [10, 30]"},
+      {"kernel",
+       "kernel",
+       {2, 5},
+       "tensor 'long.conv1.weight': shape [3, 1, 2, 5] expected from the config, got [3, 1, 2, 7]"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    json config = testing::small_config();
+    config[c.key] = c.value;
+    expect_config_rejected(config, {c.message});
+  }
 }
 
 TEST_F(Loader, WindowTooShortForValidPadding) {
