@@ -7,6 +7,9 @@
    convmotion.Forecaster.forecast in a Python loop, same model, same thread count, same
    run; the median latency of each and their ratio (issue 25's target: Python at most 5 %
    above the C++ figure).
+   Then the same on a tiny model, where the engine takes microseconds: the difference is
+   the layer's own cost per call (conversion, checks, the call), a figure that noise on a
+   shared machine moves far less than the ratio.
 2. Two Python threads, each with its own single-threaded Forecaster, against the same work
    done by one thread: the speed-up (2.0 would be perfect on two free cores).
 Shared machines are noisy: compare the figures of one run, not across runs.
@@ -74,6 +77,8 @@ def main():
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--threads", type=int, default=1, help="engine threads for part 1")
     ap.add_argument("--calls", type=int, default=300, help="forecasts per thread in part 2")
+    ap.add_argument("--small", default=os.path.join(REPO, "tests", "fixtures", "valid_odd.safetensors"),
+                    help="a tiny model for the layer's own cost")
     a = ap.parse_args()
     model = convmotion.Model.load(a.model)
     seed = convmotion.read_pose_csv(os.path.join(REPO, "data", "samples", "walking_1.txt"), every=2)[100:150]
@@ -84,6 +89,17 @@ def main():
     print(f"  motionpred bench   median {cpp:.4f} ms ({n_cpp} calls); again after Python: {cpp2:.4f} ms")
     print(f"  Python forecast()  median {py:.4f} ms ({n_py} calls)")
     print(f"  Python / C++ = {py / cpp:.3f} (against the first C++ run), {py / cpp2:.3f} (the second)")
+    # The layer's own cost per call, apart from the engine's: the same comparison on a tiny
+    # model (a test fixture), where the forecast itself takes microseconds.
+    small = convmotion.Model.load(a.small)
+    sc = small.config
+    tiny = np.random.RandomState(0).uniform(-1, 1, (sc["seed_length"], sc["raw_dim"])).astype(np.float32)
+    c_small, _ = cpp_latency(a.motionpred, a.small, 1, a.seconds)
+    p_small, _ = python_latency(small, tiny, 1, a.seconds)
+    print(f"the Python layer's own cost, on {os.path.basename(a.small)} ({small.parameter_count} parameters):")
+    print(f"  motionpred bench {c_small * 1e3:.1f} us, Python {p_small * 1e3:.1f} us a call: "
+          f"{(p_small - c_small) * 1e3:.1f} us of conversion, checks and call, "
+          f"{100 * (p_small - c_small) / cpp:.2f} % of the C++ forecast above")
     one, two = threads_speedup(model, seed, a.calls)
     print(f"two threads, each its own Forecaster(threads=1), {a.calls} forecasts each:")
     print(f"  one thread doing both shares {one:.2f} s, two threads {two:.2f} s: speed-up {one / two:.2f}x")
