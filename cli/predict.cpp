@@ -88,7 +88,7 @@ Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, c
 }
 
 // The paper's Euler-angle error of a forecast against the true continuation, at the
-// reported horizons it covers (SPEC section 4, for one window).
+// reported horizons it covers (docs/EVALUATION.md, for one window).
 void report_error(const std::string& input, const convmotion::Config& cfg, const Sequence& s, const float* forecast,
                   int horizon) {
   const int frames = std::min(horizon, static_cast<int>(s.truth.size() / cfg.raw_dim));

@@ -114,7 +114,7 @@ const Skeletons& skeletons() {
   return all;
 }
 
-// Rodrigues, exactly as SPEC section 4 writes it (k = r / max(theta, eps_f32)).
+// Rodrigues, exactly as docs/EVALUATION.md writes it (k = r / max(theta, eps_f32)).
 void expmap_to_rotation(const float* r, double R[9]) {
   const double x = r[0], y = r[1], z = r[2];
   const double theta = std::sqrt(x * x + y * y + z * z);

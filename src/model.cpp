@@ -184,7 +184,7 @@ std::vector<float> finite_f32(const SafetensorsFile& f, const std::string& name)
   return v;
 }
 
-// The network weights of SPEC section 2 (norm.* excluded), the only tensors parameter_count() counts.
+// The network weights of docs/FORMAT.md (norm.* excluded), the only tensors parameter_count() counts.
 bool is_network_tensor(const std::string& name) {
   for (const char* prefix : {"long.", "short."})
     for (const char* layer : {"conv1.weight", "conv2.weight", "conv3.weight", "fc.weight", "fc.bias"})

@@ -79,7 +79,7 @@ CONVMOTION_API const char* convmotion_status_name(int status);
 CONVMOTION_API int convmotion_model_load(const char* path, convmotion_model** model);
 CONVMOTION_API void convmotion_model_free(convmotion_model* model);
 
-/* Config values of the model (SPEC section 2). Each returns -1 (and sets the error) for a
+/* Config values of the model (docs/FORMAT.md). Each returns -1 (and sets the error) for a
  * NULL model. */
 CONVMOTION_API int convmotion_model_raw_dim(const convmotion_model* model);     /* floats a frame */
 CONVMOTION_API int convmotion_model_input_dim(const convmotion_model* model);   /* D */

@@ -35,7 +35,7 @@ class CONVMOTION_API Error : public std::runtime_error {
 
 enum class Padding { kValid, kSame };  // `same` follows TensorFlow (extra zeros at the end)
 
-// The `config` object of a format-v1 file (SPEC section 2), checked against the tensors.
+// The `config` object of a format-v1 file (docs/FORMAT.md), checked against the tensors.
 struct Config {
   int raw_dim = 0;                 // numbers per raw pose vector (117 CMU, 99 H3.6M)
   int input_dim = 0;               // D: normalized dims the network sees (len of norm.dims_to_use)
@@ -71,7 +71,7 @@ class CONVMOTION_API Model {
   const std::vector<TensorInfo>& tensors() const;  // as stored in the file
   int64_t parameter_count() const;                 // network weights, without norm.*
   // Multiply-adds of one forecast of `horizon` frames at batch 1, counted naively (every
-  // short-term window encoded from scratch), as SPEC section 1 counts them. horizon >= 1.
+  // short-term window encoded from scratch), as docs/MODEL.md counts them. horizon >= 1.
   int64_t multiply_adds(int horizon) const;
 
   // Internal (src/model_impl.hpp: the packed weights the engine reads); not part of the

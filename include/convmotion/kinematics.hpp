@@ -54,7 +54,7 @@ enum class RootPosition { kIgnore, kApply };
 // raw_pose: skeleton.raw_dim floats. xyz: skeleton.joints x 3 floats, written.
 // Row vectors, as the authors' code: root R_0 = rot(raw[3:6]), p_0 = offset_0 (+ raw[0:3]);
 // joint i with parent q: p_i = offset_i R_q + p_q, R_i = rot(raw[3+3i : 6+3i]) R_q, where rot
-// is the exp-map -> rotation of SPEC section 4 (Rodrigues). Allocates nothing. Throws Error
+// is the exp-map -> rotation of docs/EVALUATION.md (Rodrigues). Allocates nothing. Throws Error
 // for a skeleton of more than 64 joints, sizes that disagree with `joints`, or a parent
 // that is not an earlier joint.
 CONVMOTION_API void forward_kinematics(const Skeleton& skeleton, const float* raw_pose, float* xyz,
