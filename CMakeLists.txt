@@ -2,7 +2,14 @@ cmake_minimum_required(VERSION 3.25)
 project(convmotion VERSION 0.1.0 LANGUAGES C CXX)
 
 option(CONVMOTION_WERROR "Treat compiler warnings as errors" OFF)
-option(CONVMOTION_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Tests (and the fuzz targets under tests/) only when convmotion is the top-level project: a
+# consumer that adds it with add_subdirectory or FetchContent builds just the library and tool.
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_convmotion_top_level ON)
+else()
+  set(_convmotion_top_level OFF)
+endif()
+option(CONVMOTION_BUILD_TESTS "Build the GoogleTest suite" ${_convmotion_top_level})
 option(CONVMOTION_BUILD_CLI "Build the motionpred command-line tool" ON)
 option(CONVMOTION_BUILD_BENCH "Build the Google Benchmark microbenchmarks in bench/" OFF)
 
@@ -25,6 +32,8 @@ set(CONVMOTION_SOURCES
   src/reference_forward.cpp
   src/thread_pool.cpp
   src/csv.cpp
+  src/pose_file.cpp
+  src/data_dir.cpp
   src/evaluation.cpp
   src/c_api.cpp
   src/kinematics.cpp
@@ -98,6 +107,9 @@ else()
   set(CONVMOTION_SOVERSION ${PROJECT_VERSION_MAJOR})
 endif()
 include(GNUInstallDirs)
+# data_dir()'s last resort: where cmake --install puts share/convmotion by default.
+set_property(SOURCE src/data_dir.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             CONVMOTION_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/convmotion")
 add_library(convmotion STATIC $<TARGET_OBJECTS:convmotion_objects>)
 add_library(convmotion_shared SHARED $<TARGET_OBJECTS:convmotion_objects>)
 foreach(target convmotion convmotion_shared)
@@ -125,7 +137,8 @@ target_link_libraries(convmotion_render PUBLIC convmotion PRIVATE PkgConfig::ZLI
 if(CONVMOTION_BUILD_CLI)
   find_package(CLI11 REQUIRED CONFIG)
   add_executable(motionpred cli/main.cpp cli/atomic_write.cpp cli/predict.cpp cli/info.cpp cli/bench.cpp cli/eval.cpp
-                            cli/render.cpp)
+                            cli/render.cpp
+                            cli/convert.cpp)
   target_include_directories(motionpred PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(motionpred PRIVATE convmotion convmotion_render CLI11::CLI11 nlohmann_json::nlohmann_json
                                            PkgConfig::OPENBLAS convmotion_warnings)

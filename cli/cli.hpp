@@ -17,6 +17,7 @@ Run add_info(CLI::App& app);
 Run add_bench(CLI::App& app);
 Run add_eval(CLI::App& app);
 Run add_render(CLI::App& app);
+Run add_convert(CLI::App& app);
 
 // CLI::Range for an integer option that first says when the text is not an integer at all
 // (CLI::Range alone answers "Value 5x not in range 1 to 1048576").

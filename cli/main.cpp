@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   add(motionpred::add_bench);
   add(motionpred::add_eval);
   add(motionpred::add_render);
+  add(motionpred::add_convert);
 
   // CLI11 would only say that a subcommand is required; name the word it did not know.
   if (argc > 1 && argv[1][0] != '-') {

@@ -7,6 +7,7 @@
 
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
+#include "convmotion/kinematics.hpp"
 #include "csv.hpp"
 #include "evaluation.hpp"
 
@@ -23,6 +24,8 @@ struct PredictOptions {
   std::string truth;
   bool continuation = false;
   bool quiet = false;
+  std::string output_format = "raw";
+  std::string input_format = "raw";
 };
 
 // One input: its seed and, when known, the frames that really followed it.
@@ -54,10 +57,27 @@ std::vector<float> subsample(const convmotion::PoseTable& t, int every) {
   return out;
 }
 
+// A pose file as raw poses: read as it is, or (--input-format positions) joint positions in
+// millimetres solved back into the model's raw poses.
+convmotion::PoseTable read_input(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
+  if (o.input_format != "positions") return convmotion::read_pose_csv(path, cfg.raw_dim);
+  const convmotion::Skeleton& sk = convmotion::skeleton_for_dataset(cfg.dataset);
+  convmotion::PoseTable t = convmotion::read_pose_csv(path, 3 * sk.joints);
+  std::vector<float> raw(static_cast<size_t>(t.rows) * sk.raw_dim);
+  try {
+    convmotion::raw_from_positions(sk, t.values.data(), t.rows, raw.data());
+  } catch (const convmotion::Error& e) {
+    throw convmotion::Error(path + ": " + e.what());
+  }
+  t.values = std::move(raw);
+  t.cols = sk.raw_dim;
+  return t;
+}
+
 // The seed of one input: every `every`-th row from the first, then seed_length frames
 // from --start (default: the last ones); with --continuation the frames after it too.
 Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
-  const convmotion::PoseTable t = convmotion::read_pose_csv(path, cfg.raw_dim);
+  const convmotion::PoseTable t = read_input(path, cfg, o);
   const std::vector<float> frames = subsample(t, o.every);
   const int kept = static_cast<int>(frames.size() / cfg.raw_dim);
   const std::string after = o.every > 1 ? " after --every " + std::to_string(o.every) : std::string();
@@ -126,6 +146,13 @@ void report_error(const std::string& input, const convmotion::Config& cfg, const
 void run_predict(const PredictOptions& o) {
   const auto model = convmotion::Model::load(o.model);
   const convmotion::Config& cfg = model->config();
+  // Checked before any work: a model of an unknown dataset has no skeleton to place.
+  const convmotion::Skeleton* skeleton =
+      o.output_format == "positions" ? &convmotion::skeleton_for_dataset(cfg.dataset) : nullptr;
+  if (skeleton && skeleton->raw_dim != cfg.raw_dim)
+    throw convmotion::Error(o.model + ": --output-format positions: the model's raw_dim " +
+                            std::to_string(cfg.raw_dim) + " is not the " + skeleton->name + " skeleton's " +
+                            std::to_string(skeleton->raw_dim));
   const int batch = static_cast<int>(o.inputs.size());
 
   // Where each forecast goes, decided (and checked) before any work is done.
@@ -159,7 +186,7 @@ void run_predict(const PredictOptions& o) {
     seeds.insert(seeds.end(), sequences.back().seed.begin(), sequences.back().seed.end());
   }
   if (!o.truth.empty()) {
-    const convmotion::PoseTable t = convmotion::read_pose_csv(o.truth, cfg.raw_dim);
+    const convmotion::PoseTable t = read_input(o.truth, cfg, o);
     sequences[0].truth = subsample(t, o.every);
   }
 
@@ -182,7 +209,26 @@ void run_predict(const PredictOptions& o) {
         throw convmotion::Error(o.inputs[b] + ": the forecast diverged: frame " + std::to_string(i / cfg.raw_dim + 1) +
                                 ", value " + std::to_string(i % cfg.raw_dim + 1) +
                                 " is not finite; nothing was written");
-    files.emplace_back(outputs[b], convmotion::format_pose_csv(f, o.horizon, cfg.raw_dim));
+    if (skeleton) {
+      const std::vector<float> xyz = convmotion::forecast_positions(
+          *skeleton, seeds.data() + b * cfg.seed_length * cfg.raw_dim, cfg.seed_length, f, o.horizon, cfg.frame_ms);
+      files.emplace_back(outputs[b], convmotion::positions_csv_header(*skeleton) + "\n" +
+                                         convmotion::format_pose_csv(xyz.data(), o.horizon, 3 * skeleton->joints));
+    } else {
+      files.emplace_back(outputs[b], convmotion::format_pose_csv(f, o.horizon, cfg.raw_dim));
+    }
+    // Finite but far outside the training data: written, with a warning that says from where
+    // on the frames mean nothing (printed even with --quiet: it is about the output itself).
+    const int diverged = model->first_diverged_frame(f, o.horizon);
+    if (diverged >= 0) {
+      float extent = 0.f;
+      model->normalized_extent(f + static_cast<size_t>(diverged) * cfg.raw_dim, 1, &extent);
+      char value[32];
+      std::snprintf(value, sizeof value, "%.4g", extent);
+      std::cerr << "motionpred: warning: " << o.inputs[b] << ": the forecast leaves the training data's range at frame "
+                << diverged + 1 << " of " << o.horizon << " (max |normalized value| " << value << " > "
+                << convmotion::Model::kDivergenceThreshold << "); the frames from there on are not meaningful\n";
+    }
   }
 
   if (!o.quiet)
@@ -225,6 +271,16 @@ Run add_predict(CLI::App& app) {
   sub->add_option("--truth", o->truth,
                   "CSV of the frames that really followed the seed (taken --every N too): "
                   "report the forecast's error on stderr");
+  sub->add_option("--input-format", o->input_format,
+                  "raw: the model's pose vectors; positions: joint positions in millimetres (as --output-format "
+                  "positions writes them), solved into raw poses first")
+      ->check(CLI::IsMember({"raw", "positions"}))
+      ->capture_default_str();
+  sub->add_option("--output-format", o->output_format,
+                  "raw: the model's pose vectors; positions: joint positions in millimetres in the seed's world frame, "
+                  "a header row of <joint>.x,<joint>.y,<joint>.z")
+      ->check(CLI::IsMember({"raw", "positions"}))
+      ->capture_default_str();
   sub->add_flag("-q,--quiet", o->quiet, "do not report the recognized action or errors on stderr");
   return [o] { run_predict(*o); };
 }

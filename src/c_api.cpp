@@ -1,15 +1,18 @@
 // The C API (include/convmotion/convmotion.h): a thin layer over the C++ API that checks
 // every pointer and buffer length, turns exceptions into status codes and keeps the message
 // in a thread-local string.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <memory>
 #include <new>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "convmotion/convmotion.h"
 #include "convmotion/convmotion.hpp"
+#include "convmotion/kinematics.hpp"
 
 struct convmotion_model {
   std::shared_ptr<const convmotion::Model> model;
@@ -268,6 +271,33 @@ int convmotion_stream_push(convmotion_stream* stream, const float* frame, size_t
   });
 }
 
+int convmotion_stream_push_timed(convmotion_stream* stream, double time_ms, const float* frame, size_t frame_len,
+                                 int* frames_pushed_now, int* reset) {
+  constexpr const char* fn = "convmotion_stream_push_timed";
+  if (stream == nullptr) return null_argument(fn, "stream");
+  if (frame == nullptr) return null_argument(fn, "frame");
+  return guarded(fn, [&] {
+    const int raw_dim = stream->stream.model().config().raw_dim;
+    if (frame_len != static_cast<size_t>(raw_dim))
+      return wrong_length(fn, "frame", frame_len, static_cast<size_t>(raw_dim), "raw_dim");
+    const convmotion::StreamingForecaster::TimedPush r = stream->stream.push(time_ms, frame);
+    if (frames_pushed_now) *frames_pushed_now = r.frames;
+    if (reset) *reset = r.reset ? 1 : 0;
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_stream_set_max_gap_ms(convmotion_stream* stream, double max_gap_ms) {
+  constexpr const char* fn = "convmotion_stream_set_max_gap_ms";
+  if (stream == nullptr) return null_argument(fn, "stream");
+  if (!(max_gap_ms > 0) || max_gap_ms > 1e300)
+    return fail(CONVMOTION_ERROR_ARGUMENT, fn, "max_gap_ms must be > 0 and finite, got " + std::to_string(max_gap_ms));
+  return guarded(fn, [&] {
+    stream->stream.set_max_gap_ms(max_gap_ms);
+    return CONVMOTION_OK;
+  });
+}
+
 int convmotion_stream_reset(convmotion_stream* stream) {
   constexpr const char* fn = "convmotion_stream_reset";
   if (stream == nullptr) return null_argument(fn, "stream");
@@ -309,6 +339,110 @@ int convmotion_stream_forecast(convmotion_stream* stream, int horizon, float* ou
                   std::to_string(stream->stream.frames_pushed()) + " frames pushed, the model needs " +
                       std::to_string(c.seed_length) + " before the first forecast");
     stream->stream.forecast(horizon, out);
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_model_first_diverged_frame(const convmotion_model* model, const float* poses, size_t poses_len,
+                                          int frames) {
+  constexpr const char* fn = "convmotion_model_first_diverged_frame";
+  const convmotion::Config* c = config_of(model, fn);
+  if (c == nullptr) return -2;
+  if (poses == nullptr) return null_argument(fn, "poses"), -2;
+  if (frames < 0) return fail(CONVMOTION_ERROR_ARGUMENT, fn, "frames must be >= 0, got " + std::to_string(frames)), -2;
+  const size_t expected = static_cast<size_t>(frames) * c->raw_dim;
+  if (poses_len != expected)
+    return wrong_length(fn, "poses", poses_len, expected,
+                        "frames " + std::to_string(frames) + " x raw_dim " + std::to_string(c->raw_dim)),
+           -2;
+  int result = -2;
+  guarded(fn, [&] {
+    result = model->model->first_diverged_frame(poses, frames);
+    return CONVMOTION_OK;
+  });
+  return result;
+}
+
+namespace {
+
+const convmotion::Skeleton* skeleton_of(const convmotion_model* model, const char* fn) noexcept {
+  const convmotion::Config* c = config_of(model, fn);
+  if (c == nullptr) return nullptr;
+  const convmotion::Skeleton* s = nullptr;
+  guarded(fn, [&] {
+    s = &convmotion::skeleton_for_dataset(c->dataset);
+    if (s->raw_dim != c->raw_dim) {
+      s = nullptr;
+      return fail(CONVMOTION_ERROR_FAILED, fn,
+                  "the model's raw_dim " + std::to_string(c->raw_dim) + " is not its skeleton's");
+    }
+    return CONVMOTION_OK;
+  });
+  return s;
+}
+
+}  // namespace
+
+int convmotion_model_joints(const convmotion_model* model) {
+  const convmotion::Skeleton* s = skeleton_of(model, "convmotion_model_joints");
+  return s == nullptr ? -1 : s->joints;
+}
+
+const char* convmotion_model_joint_name(const convmotion_model* model, int index) {
+  constexpr const char* fn = "convmotion_model_joint_name";
+  const convmotion::Skeleton* s = skeleton_of(model, fn);
+  if (s == nullptr) return nullptr;
+  if (index < 0 || index >= s->joints) {
+    guarded(fn, [&] {
+      return fail(CONVMOTION_ERROR_ARGUMENT, fn,
+                  "index " + std::to_string(index) + " is out of range, the skeleton has " + std::to_string(s->joints) +
+                      " joints");
+    });
+    return nullptr;
+  }
+  return s->joint_names[static_cast<size_t>(index)].c_str();
+}
+
+int convmotion_model_joint_index(const convmotion_model* model, const char* name) {
+  constexpr const char* fn = "convmotion_model_joint_index";
+  const convmotion::Skeleton* s = skeleton_of(model, fn);
+  if (s == nullptr) return -1;
+  if (name == nullptr) return null_argument(fn, "name"), -1;
+  int index = -1;
+  guarded(fn, [&] {
+    index = convmotion::joint_index(*s, name);
+    return CONVMOTION_OK;
+  });
+  return index;
+}
+
+int convmotion_forecast_positions(const convmotion_model* model, const float* seed, size_t seed_len, int seed_frames,
+                                  const float* forecast, size_t forecast_len, int horizon, float* out, size_t out_len) {
+  constexpr const char* fn = "convmotion_forecast_positions";
+  const convmotion::Skeleton* s = skeleton_of(model, fn);
+  if (s == nullptr) return model == nullptr ? CONVMOTION_ERROR_ARGUMENT : CONVMOTION_ERROR_FAILED;
+  if (seed == nullptr) return null_argument(fn, "seed");
+  if (forecast == nullptr) return null_argument(fn, "forecast");
+  if (out == nullptr) return null_argument(fn, "out");
+  if (seed_frames < 0 || horizon < 1)
+    return fail(CONVMOTION_ERROR_ARGUMENT, fn,
+                "seed_frames must be >= 0 and horizon >= 1, got " + std::to_string(seed_frames) + " and " +
+                    std::to_string(horizon));
+  const size_t dim = static_cast<size_t>(s->raw_dim);
+  if (seed_len != static_cast<size_t>(seed_frames) * dim)
+    return wrong_length(fn, "seed", seed_len, static_cast<size_t>(seed_frames) * dim,
+                        "seed_frames " + std::to_string(seed_frames) + " x raw_dim " + std::to_string(s->raw_dim));
+  if (forecast_len != static_cast<size_t>(horizon) * dim)
+    return wrong_length(fn, "forecast", forecast_len, static_cast<size_t>(horizon) * dim,
+                        "horizon " + std::to_string(horizon) + " x raw_dim " + std::to_string(s->raw_dim));
+  const size_t expected = static_cast<size_t>(horizon) * 3 * s->joints;
+  if (out_len != expected)
+    return wrong_length(fn, "out", out_len, expected,
+                        "horizon " + std::to_string(horizon) + " x joints " + std::to_string(s->joints) + " x 3");
+  return guarded(fn, [&] {
+    const std::vector<float> xyz =
+        convmotion::forecast_positions(*s, seed, seed_frames, forecast, horizon, model->model->config().frame_ms);
+    std::copy(xyz.begin(), xyz.end(), out);
     return CONVMOTION_OK;
   });
 }

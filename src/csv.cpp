@@ -77,6 +77,10 @@ FieldKind parse_field(std::string_view f, float* value, std::string* why, size_t
       return FieldKind::kName;
     }
     *offset = static_cast<size_t>(ptr - f.data());
+    if (is_blank(*ptr)) {
+      *why = "expected comma-separated numbers, got " + quoted(f) + " (numbers separated by spaces or tabs)";
+      return FieldKind::kBad;
+    }
     *why = "trailing characters " + quoted(std::string_view(ptr, static_cast<size_t>(last - ptr))) +
            " after the number in " + quoted(f);
     return FieldKind::kBad;
@@ -107,6 +111,13 @@ void split_fields(std::string_view line, std::vector<Field>* out) {
     if (end == line.size()) break;
     begin = end + 1;
   }
+}
+
+// The two datasets' widths: a file of one given to a model of the other is a likely mistake.
+std::string other_dataset(size_t got, int expected) {
+  if (got == 99 && expected == 117) return "; 99 numbers a line is a Human3.6M pose: use a Human3.6M model";
+  if (got == 117 && expected == 99) return "; 117 numbers a line is a CMU pose: use a CMU model";
+  return "";
 }
 
 }  // namespace
@@ -184,7 +195,7 @@ PoseTable parse_pose_csv(std::string_view text, const std::string& source, int e
       const size_t col = got > static_cast<size_t>(table.cols) ? fields[table.cols].column : l.size() + 1;
       fail_at(source, line_no, col,
               "line has " + std::to_string(got) + " numbers, expected " + std::to_string(table.cols) +
-                  (expected_cols >= 0 ? " (the model's raw_dim)"
+                  (expected_cols >= 0 ? " (the model's raw_dim)" + other_dataset(got, expected_cols)
                    : header           ? " (as in the header row)"
                                       : " (as on the first line)"));
     }

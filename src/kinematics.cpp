@@ -1,5 +1,6 @@
 #include "convmotion/kinematics.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -95,6 +96,26 @@ Skeleton parse_skeleton(const nlohmann::json& all, const char* key, SkeletonKind
     for (int i = 1; i < s.joints; ++i)
       if (s.parents[i] < 0 || s.parents[i] >= i)
         bad_data(std::string(key) + ": joint " + std::to_string(i) + "'s parent does not come before it");
+    s.joint_names = j.at("joint_names").get<std::vector<std::string>>();
+    if (static_cast<int>(s.joint_names.size()) != s.joints)
+      bad_data(std::string(key) + ": " + std::to_string(s.joint_names.size()) + " joint_names for " +
+               std::to_string(s.joints) + " joints");
+    for (int a = 0; a < s.joints; ++a) {
+      if (s.joint_names[a].empty()) bad_data(std::string(key) + ": joint " + std::to_string(a) + " has no name");
+      for (int b = 0; b < a; ++b)
+        if (s.joint_names[a] == s.joint_names[b])
+          bad_data(std::string(key) + ": joints " + std::to_string(b) + " and " + std::to_string(a) + " are both \"" +
+                   s.joint_names[a] + "\"");
+    }
+    s.offset_mm = j.at("offset_mm").get<double>();
+    s.root_mm = j.at("root_mm").get<double>();
+    const std::string encoding = j.at("root_encoding").get<std::string>();
+    if (encoding != "absolute" && encoding != "delta")
+      bad_data(std::string(key) + ": root_encoding \"" + encoding + "\" is neither \"absolute\" nor \"delta\"");
+    s.root_encoding = encoding == "delta" ? RootEncoding::kDelta : RootEncoding::kAbsolute;
+    s.root_delta_ms = j.at("root_delta_ms").get<int>();
+    if (!(s.offset_mm > 0) || !(s.root_mm > 0) || (s.root_encoding == RootEncoding::kDelta && s.root_delta_ms <= 0))
+      bad_data(std::string(key) + ": offset_mm, root_mm (and root_delta_ms of a delta root) must be > 0");
     assign_sides(s, flag_of_to);
   } catch (const nlohmann::json::exception& e) {
     bad_data(std::string(key) + ": " + e.what());
@@ -146,42 +167,148 @@ const Skeleton& skeleton_for_dataset(const std::string& dataset) {
   return *s;
 }
 
-void forward_kinematics(const Skeleton& sk, const float* raw, float* xyz, RootPosition root) {
+namespace {
+
+void check_skeleton(const Skeleton& sk, const char* function) {
   // A Skeleton is a plain struct a caller may edit: check what the fixed buffers and the
   // parent-before-child order below rely on.
+  const std::string fn = function;
   if (sk.joints < 1 || sk.joints > kMaxJoints)
-    throw Error("forward_kinematics: skeleton '" + sk.name + "' has " + std::to_string(sk.joints) +
-                " joints, expected 1 to " + std::to_string(kMaxJoints));
+    throw Error(fn + ": skeleton '" + sk.name + "' has " + std::to_string(sk.joints) + " joints, expected 1 to " +
+                std::to_string(kMaxJoints));
   if (sk.parents.size() != static_cast<size_t>(sk.joints) || sk.offset.size() != 3 * static_cast<size_t>(sk.joints))
-    throw Error("forward_kinematics: skeleton '" + sk.name + "' has " + std::to_string(sk.parents.size()) +
-                " parents and " + std::to_string(sk.offset.size()) + " offset values for " + std::to_string(sk.joints) +
+    throw Error(fn + ": skeleton '" + sk.name + "' has " + std::to_string(sk.parents.size()) + " parents and " +
+                std::to_string(sk.offset.size()) + " offset values for " + std::to_string(sk.joints) +
                 " joints (expected " + std::to_string(sk.joints) + " and " + std::to_string(3 * sk.joints) + ")");
   for (int i = 0; i < sk.joints; ++i)
     if (sk.parents[i] >= i || sk.parents[i] < -1)
-      throw Error("forward_kinematics: skeleton '" + sk.name + "': joint " + std::to_string(i) + " has parent " +
+      throw Error(fn + ": skeleton '" + sk.name + "': joint " + std::to_string(i) + " has parent " +
                   std::to_string(sk.parents[i]) + ", expected -1 or a joint before it");
-  if (!raw || !xyz) throw Error("forward_kinematics: raw_pose and xyz must not be null");
-  std::array<double, 9 * kMaxJoints> rot;
-  std::array<double, 3 * kMaxJoints> pos;
+  if (sk.raw_dim != 3 + 3 * sk.joints)
+    throw Error(fn + ": skeleton '" + sk.name + "' has raw_dim " + std::to_string(sk.raw_dim) + ", expected 3 + 3 x " +
+                std::to_string(sk.joints) + " joints = " + std::to_string(3 + 3 * sk.joints));
+}
+
+// Positions in offset units with the root at `root_pos`; `root_rotation` (nullptr: the
+// pose's own raw[3:6]) replaces the root's rotation. `rot_out`, when given, receives the
+// joints' global rotations.
+void fk_core(const Skeleton& sk, const float* raw, const double* root_rotation, const double root_pos[3], double* pos,
+             double* rot) {
   for (int i = 0; i < sk.joints; ++i) {
     double r[9];
-    expmap_to_rotation(raw + 3 + 3 * i, r);
+    if (i == 0 && root_rotation != nullptr)
+      std::copy(root_rotation, root_rotation + 9, r);
+    else
+      expmap_to_rotation(raw + 3 + 3 * i, r);
     const float* o = sk.offset.data() + 3 * i;
-    double* R = rot.data() + 9 * i;
-    double* p = pos.data() + 3 * i;
+    double* R = rot + 9 * i;
+    double* p = pos + 3 * i;
     const int q = sk.parents[i];
     if (q < 0) {
       std::copy(r, r + 9, R);
-      for (int c = 0; c < 3; ++c) p[c] = o[c] + (root == RootPosition::kApply ? raw[c] : 0.0);
+      for (int c = 0; c < 3; ++c) p[c] = o[c] + root_pos[c];
       continue;
     }
-    const double* Rq = rot.data() + 9 * q;
-    const double* pq = pos.data() + 3 * q;
+    const double* Rq = rot + 9 * q;
+    const double* pq = pos + 3 * q;
     for (int c = 0; c < 3; ++c) p[c] = o[0] * Rq[c] + o[1] * Rq[3 + c] + o[2] * Rq[6 + c] + pq[c];
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < 3; ++c) R[3 * a + c] = r[3 * a] * Rq[c] + r[3 * a + 1] * Rq[3 + c] + r[3 * a + 2] * Rq[6 + c];
   }
+}
+
+}  // namespace
+
+void forward_kinematics(const Skeleton& sk, const float* raw, float* xyz, RootPosition root) {
+  check_skeleton(sk, "forward_kinematics");
+  if (!raw || !xyz) throw Error("forward_kinematics: raw_pose and xyz must not be null");
+  std::array<double, 9 * kMaxJoints> rot;
+  std::array<double, 3 * kMaxJoints> pos;
+  const double zero[3] = {0, 0, 0};
+  const double given[3] = {raw[0], raw[1], raw[2]};
+  fk_core(sk, raw, nullptr, root == RootPosition::kApply ? given : zero, pos.data(), rot.data());
   for (int i = 0; i < 3 * sk.joints; ++i) xyz[i] = static_cast<float>(pos[i]);
+}
+
+void world_positions(const Skeleton& sk, const float* raw, int frames, int frame_ms, float* xyz_mm, RootState* state) {
+  check_skeleton(sk, "world_positions");
+  if (frames < 0) throw Error("world_positions: frames must be >= 0, got " + std::to_string(frames));
+  if (frame_ms <= 0) throw Error("world_positions: frame_ms must be > 0, got " + std::to_string(frame_ms));
+  if (frames == 0) return;
+  if (!raw || !xyz_mm) throw Error("world_positions: raw and xyz_mm must not be null");
+  RootState local;
+  RootState& st = state ? *state : local;
+  std::array<double, 9 * kMaxJoints> rot;
+  std::array<double, 3 * kMaxJoints> pos;
+  const double zero[3] = {0, 0, 0};
+  const size_t dim = static_cast<size_t>(sk.raw_dim);
+  const double steps = sk.root_delta_ms > 0 ? static_cast<double>(frame_ms) / sk.root_delta_ms : 1.0;
+  for (int f = 0; f < frames; ++f) {
+    const float* r = raw + f * dim;
+    double root_mm[3];
+    const double* root_rotation = nullptr;
+    double R[9];
+    if (sk.root_encoding == RootEncoding::kDelta) {
+      // Martinez et al.'s revert_coordinate_space, row vectors: T += v R_prev, R = R_diff R_prev.
+      double diff[9];
+      expmap_to_rotation(r + 3, diff);
+      for (int c = 0; c < 3; ++c)
+        st.translation[c] +=
+            steps * sk.root_mm * (r[0] * st.rotation[c] + r[1] * st.rotation[3 + c] + r[2] * st.rotation[6 + c]);
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 3; ++c)
+          R[3 * a + c] = diff[3 * a] * st.rotation[c] + diff[3 * a + 1] * st.rotation[3 + c] +
+                         diff[3 * a + 2] * st.rotation[6 + c];
+      std::copy(R, R + 9, st.rotation);
+      root_rotation = R;
+      std::copy(st.translation, st.translation + 3, root_mm);
+    } else {
+      for (int c = 0; c < 3; ++c) root_mm[c] = sk.root_mm * r[c];
+    }
+    fk_core(sk, r, root_rotation, zero, pos.data(), rot.data());
+    float* out = xyz_mm + static_cast<size_t>(f) * 3 * sk.joints;
+    for (int j = 0; j < sk.joints; ++j)
+      for (int c = 0; c < 3; ++c) out[3 * j + c] = static_cast<float>(pos[3 * j + c] * sk.offset_mm + root_mm[c]);
+  }
+}
+
+std::vector<float> forecast_positions(const Skeleton& sk, const float* seed, int seed_frames, const float* forecast,
+                                      int horizon, int frame_ms) {
+  check_skeleton(sk, "forecast_positions");
+  if (seed_frames < 0 || horizon < 0)
+    throw Error("forecast_positions: seed_frames and horizon must be >= 0, got " + std::to_string(seed_frames) +
+                " and " + std::to_string(horizon));
+  RootState state;
+  if (sk.root_encoding == RootEncoding::kDelta && seed_frames > 0) {
+    std::vector<float> scratch(static_cast<size_t>(seed_frames) * 3 * sk.joints);
+    world_positions(sk, seed, seed_frames, frame_ms, scratch.data(), &state);
+  }
+  std::vector<float> out(static_cast<size_t>(horizon) * 3 * sk.joints);
+  world_positions(sk, forecast, horizon, frame_ms, out.data(), &state);
+  return out;
+}
+
+int joint_index(const Skeleton& sk, const std::string& name) {
+  std::string folded_match;
+  auto fold = [](std::string t) {
+    for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return t;
+  };
+  for (size_t i = 0; i < sk.joint_names.size(); ++i) {
+    if (sk.joint_names[i] == name) return static_cast<int>(i);
+    if (fold(sk.joint_names[i]) == fold(name)) folded_match = sk.joint_names[i];
+  }
+  std::string known;
+  for (const std::string& n : sk.joint_names) known += (known.empty() ? "" : ", ") + n;
+  throw Error("skeleton '" + sk.name + "' has no joint \"" + name + "\"" +
+              (folded_match.empty() ? " (joints: " + known + ")" : " (did you mean \"" + folded_match + "\"?)"));
+}
+
+std::string positions_csv_header(const Skeleton& sk) {
+  std::string h;
+  for (const std::string& n : sk.joint_names)
+    for (const char* axis : {".x", ".y", ".z"}) h += (h.empty() ? "" : ",") + n + axis;
+  return h;
 }
 
 std::vector<float> rest_pose(const Skeleton& sk) {
@@ -202,6 +329,162 @@ const char* side_name(Side side) {
       return "centre";
   }
   return "centre";
+}
+
+}  // namespace convmotion
+
+namespace convmotion {
+namespace {
+
+using Mat3 = Eigen::Matrix3d;  // column-vector form: m = R^T for a row-vector rotation R
+using Vec3 = Eigen::Vector3d;
+
+Mat3 column_form(const double* R) {  // row-vector rotation (v R) -> column matrix (M v)
+  Mat3 m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = R[3 * j + i];
+  return m;
+}
+
+// The minimal rotation taking direction a to direction b (both non-zero).
+Mat3 swing(const Vec3& a, const Vec3& b) {
+  const Vec3 u = a.normalized(), v = b.normalized();
+  const double c = std::clamp(u.dot(v), -1.0, 1.0);
+  Vec3 axis = u.cross(v);
+  if (axis.norm() < 1e-12) {
+    if (c > 0) return Mat3::Identity();
+    // Opposite: any axis perpendicular to a turns it by pi; the one least aligned with it.
+    const Vec3 e = std::abs(u.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
+    axis = u.cross(e);
+  }
+  return Eigen::AngleAxisd(std::acos(c), axis.normalized()).toRotationMatrix();
+}
+
+// exp-map of the rotation matrix m (as expmap_to_rotation writes it), as theta k + 2 pi n k nearest `near`
+// (continuity).
+void rotation_to_expmap(const Mat3& m, const float* near, float* out) {
+  const Eigen::AngleAxisd aa(m);
+  const double theta = aa.angle();
+  if (theta < 1e-12) {
+    out[0] = out[1] = out[2] = 0.f;
+    return;
+  }
+  const Vec3 k = aa.axis();
+  const double along = near[0] * k.x() + near[1] * k.y() + near[2] * k.z();
+  const double angle = theta + 2 * 3.14159265358979323846 * std::round((along - theta) / (2 * 3.14159265358979323846));
+  for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(angle * k(c));
+}
+
+bool zero_offset(const Skeleton& sk, int j) {
+  const float* o = sk.offset.data() + 3 * j;
+  return o[0] == 0.f && o[1] == 0.f && o[2] == 0.f;
+}
+
+}  // namespace
+
+void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, float* raw, float* fit) {
+  check_skeleton(sk, "raw_from_positions");
+  if (sk.root_encoding != RootEncoding::kAbsolute)
+    throw Error("raw_from_positions: skeleton '" + sk.name +
+                "' stores its root as per-frame deltas; only an absolute root (cmu) is supported");
+  if (frames < 0) throw Error("raw_from_positions: frames must be >= 0, got " + std::to_string(frames));
+  if (frames == 0) return;
+  if (!xyz_mm || !raw) throw Error("raw_from_positions: xyz_mm and raw must not be null");
+  const int n = sk.joints;
+  const size_t dim = static_cast<size_t>(sk.raw_dim);
+  // Evidence for a joint's rotation: its bones to children with a length, and through a child
+  // of zero length (which sits on the joint, so shows nothing itself) that child's bones, as if
+  // it did not turn: the minimal choice, and the one that makes a rigid group (the CMU pelvis,
+  // the thorax with its clavicles, the hand with its fingers) turn as one.
+  std::vector<std::vector<int>> evidence(static_cast<size_t>(n));
+  for (int j = n - 1; j > 0; --j) {
+    const int q = sk.parents[j];
+    if (!zero_offset(sk, j)) {
+      evidence[q].push_back(j);
+    } else {
+      evidence[q].insert(evidence[q].end(), evidence[j].begin(), evidence[j].end());
+    }
+  }
+  std::vector<float> prev(dim, 0.f);
+  std::array<double, 9 * kMaxJoints> global;
+  std::vector<double> local(3 * static_cast<size_t>(n));
+  for (int f = 0; f < frames; ++f) {
+    const float* P = xyz_mm + static_cast<size_t>(f) * 3 * n;
+    float* out = raw + static_cast<size_t>(f) * dim;
+    for (int i = 0; i < 3 * n; ++i)
+      if (!std::isfinite(P[i]))
+        throw Error("raw_from_positions: frame " + std::to_string(f) + ", joint " + std::to_string(i / 3) + " (" +
+                    sk.joint_names[static_cast<size_t>(i / 3)] + "): value " + std::to_string(P[i]) + " is not finite");
+    for (int c = 0; c < 3; ++c) out[c] = static_cast<float>((P[c] - sk.offset[c] * sk.offset_mm) / sk.root_mm);
+    // Positions in offset units relative to the root as forward_kinematics places it.
+    for (int j = 0; j < n; ++j)
+      for (int c = 0; c < 3; ++c) local[3 * j + c] = (P[3 * j + c] - out[c] * sk.root_mm) / sk.offset_mm;
+    auto observed = [&](int j) {
+      const int q = sk.parents[j];
+      return Vec3(local[3 * j] - local[3 * q], local[3 * j + 1] - local[3 * q + 1],
+                  local[3 * j + 2] - local[3 * q + 2]);
+    };
+    for (int j = 1; j < n; ++j) {
+      if (zero_offset(sk, j)) continue;
+      const double want = Vec3(sk.offset[3 * j], sk.offset[3 * j + 1], sk.offset[3 * j + 2]).norm();
+      const double got = observed(j).norm();
+      if (!(got >= 0.5 * want && got <= 2 * want))
+        throw Error("raw_from_positions: frame " + std::to_string(f) + ": bone " + sk.joint_names[sk.parents[j]] +
+                    " -> " + sk.joint_names[j] + " is " + std::to_string(got * sk.offset_mm) +
+                    " mm long, the skeleton's is " + std::to_string(want * sk.offset_mm) +
+                    " mm: no rotation reaches these positions");
+    }
+    for (int q = 0; q < n; ++q) {
+      const int p = sk.parents[q];
+      const Mat3 parent = p < 0 ? Mat3::Identity() : column_form(global.data() + 9 * p);
+      // The reference: the previous frame's local rotation on the current parent (carries the
+      // twist that positions cannot show, and the rotation of a joint with no evidence).
+      double prev_local[9];
+      expmap_to_rotation(prev.data() + 3 + 3 * q, prev_local);
+      const Mat3 reference = parent * column_form(prev_local);
+      Mat3 m = reference;
+      const std::vector<int>& ev = evidence[q];
+      if (!ev.empty()) {
+        // Kabsch: the rotation g minimizing sum |g (reference o) - d|^2 over the evidence.
+        Mat3 h = Mat3::Zero();
+        Vec3 longest_a = Vec3::Zero(), longest_b = Vec3::Zero();
+        for (int g : ev) {
+          // A bone through zero-length children is rotated by this joint as it stands (they
+          // are taken not to turn), and observed from its own parent.
+          const Vec3 a = reference * Vec3(sk.offset[3 * g], sk.offset[3 * g + 1], sk.offset[3 * g + 2]);
+          const Vec3 b = observed(g);
+          h += a * b.transpose();
+          if (a.norm() > longest_a.norm()) longest_a = a, longest_b = b;
+        }
+        Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        const Vec3 sv = svd.singularValues();
+        Mat3 g;
+        if (sv(1) <= 1e-9 * sv(0)) {
+          g = swing(longest_a, longest_b);  // one direction (or all collinear): its swing only
+        } else {
+          Mat3 d = Mat3::Identity();
+          d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
+          g = svd.matrixV() * d * svd.matrixU().transpose();
+        }
+        m = g * reference;
+      }
+      // Back to row form, and the local rotation r_q = R_q R_p^T (column: m_l = parent^T m).
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) global[9 * q + 3 * k + i] = m(i, k);
+      rotation_to_expmap((parent.transpose() * m).transpose(), prev.data() + 3 + 3 * q, out + 3 + 3 * q);
+    }
+    std::copy(out, out + dim, prev.begin());
+    if (fit) {
+      std::vector<float> back(static_cast<size_t>(3 * n));
+      world_positions(sk, out, 1, 40, back.data());
+      double worst = 0;
+      for (int j = 0; j < 3 * n; j += 3) {
+        const double dx = back[j] - P[j], dy = back[j + 1] - P[j + 1], dz = back[j + 2] - P[j + 2];
+        worst = std::max(worst, std::sqrt(dx * dx + dy * dy + dz * dz));
+      }
+      fit[f] = static_cast<float>(worst);
+    }
+  }
 }
 
 }  // namespace convmotion

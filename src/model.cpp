@@ -430,6 +430,39 @@ int64_t Model::multiply_adds(int horizon) const {
   return encoder_macs(m.long_encoder) + horizon * (encoder_macs(m.short_encoder) + decoder);
 }
 
+void Model::normalized_extent(const float* raw, int frames, float* extent) const {
+  if (frames < 0) throw Error("normalized_extent: frames must be >= 0, got " + std::to_string(frames));
+  if (frames > 0 && (!raw || !extent)) throw Error("normalized_extent: raw and extent must not be null");
+  const Normalizer& n = impl_->norm;
+  const size_t dim = static_cast<size_t>(impl_->config.raw_dim);
+  for (int f = 0; f < frames; ++f) {
+    const float* x = raw + f * dim;
+    float worst = 0.f;
+    // A non-finite value in any dim (one the network ignores included) makes the pose unusable.
+    for (size_t k = 0; k < dim; ++k)
+      if (!std::isfinite(x[k])) worst = std::numeric_limits<float>::infinity();
+    for (size_t k = 0; k < n.dims.size(); ++k) {
+      const float z = std::abs((x[n.dims[k]] - n.used_mean[k]) / n.used_std[k]);
+      // A NaN compares false: it is made +inf so that no test against it can pass.
+      worst = std::isnan(z) ? std::numeric_limits<float>::infinity() : std::max(worst, z);
+      if (std::isinf(worst)) break;
+    }
+    extent[f] = worst;
+  }
+}
+
+int Model::first_diverged_frame(const float* raw, int frames, float threshold) const {
+  if (frames < 0) throw Error("first_diverged_frame: frames must be >= 0, got " + std::to_string(frames));
+  if (frames > 0 && !raw) throw Error("first_diverged_frame: raw must not be null");
+  float extent = 0.f;
+  const size_t dim = static_cast<size_t>(impl_->config.raw_dim);
+  for (int f = 0; f < frames; ++f) {
+    normalized_extent(raw + f * dim, 1, &extent);
+    if (!(extent <= threshold)) return f;
+  }
+  return -1;
+}
+
 std::shared_ptr<const Model> Model::load(const std::string& path) {
   const SafetensorsFile f = SafetensorsFile::read(path);
   auto impl = std::make_unique<Impl>();

@@ -102,6 +102,28 @@ SafetensorsFile SafetensorsFile::parse(const std::string& path, std::vector<char
     fail(path, "file is truncated: " + std::to_string(file_size) + " bytes, shorter than the 8-byte header length");
   uint64_t header_size = 0;
   std::memcpy(&header_size, bytes.data(), 8);
+  // A length that cannot be right, followed by something other than the start of a JSON
+  // object, is not a damaged model but another kind of file given by mistake (a pose CSV,
+  // a gzip file, a PyTorch checkpoint): say that rather than quote a nonsense length.
+  const unsigned char after = file_size > 8 ? static_cast<unsigned char>(bytes[8]) : '{';
+  const bool json_start = after == '{' || after == ' ' || after == '\t' || after == '\n' || after == '\r';
+  if ((header_size > file_size - 8 || header_size > kMaxHeaderBytes) && !json_start) {
+    const unsigned char b0 = static_cast<unsigned char>(bytes[0]), b1 = static_cast<unsigned char>(bytes[1]);
+    std::string looks;
+    if (b0 == 0x1f && b1 == 0x8b) {
+      looks = "a gzip file";
+    } else if (b0 == 'P' && b1 == 'K') {
+      looks = "a zip archive, as a PyTorch checkpoint is: export it with tools/export.py";
+    } else if (std::all_of(bytes.begin(), bytes.begin() + 8,
+                           [](char c) { return (c >= 0x20 && c < 0x7f) || c == '\t' || c == '\n' || c == '\r'; })) {
+      std::string start(bytes.begin(), bytes.begin() + 8);
+      for (char& c : start)
+        if (c < 0x20) c = ' ';
+      looks = "text beginning '" + start + "'";
+    }
+    fail(path, "not a safetensors file (expected an 8-byte header length and a JSON header" +
+                   (looks.empty() ? std::string(")") : "; this is " + looks + ")"));
+  }
   if (header_size > file_size - 8)
     fail(path, "header length " + std::to_string(header_size) + " runs past the end of the file (" +
                    std::to_string(file_size - 8) + " bytes follow the length field)");

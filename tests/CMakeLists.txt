@@ -43,6 +43,8 @@ pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
 convmotion_test(test_render test_render.cpp)
 target_link_libraries(test_render PRIVATE convmotion_render PkgConfig::EXPAT PkgConfig::ZLIB)
 convmotion_test(test_joint_error test_joint_error.cpp)
+# Timestamped frames, the divergence flag, pose files, data_dir and joint positions in.
+convmotion_test(test_robotics test_robotics.cpp)
 if(TARGET motionpred)
   add_dependencies(test_render motionpred)
 endif()

@@ -394,6 +394,72 @@ static void test_thread_local_errors(void) {
   CHECK(strcmp(convmotion_last_error(), "convmotion_stream_ready: stream is NULL") == 0);
 }
 
+/* Named joints, positions, the divergence flag and timestamped frames, on the shipped CMU model
+ * (its dataset has a skeleton) and the fixture (whose dataset has none). */
+static void test_robotics(const char* fixtures, const convmotion_model* fixture) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/../../weights/cmu.safetensors", fixtures);
+  convmotion_model* cmu = NULL;
+  CHECK_STATUS(convmotion_model_load(path, &cmu), CONVMOTION_OK, NULL);
+  if (cmu == NULL) return;
+  CHECK(convmotion_model_joints(cmu) == 38);
+  CHECK(strcmp(convmotion_model_joint_name(cmu, 0), "root") == 0);
+  CHECK(convmotion_model_joint_name(cmu, 38) == NULL);
+  CHECK(strstr(convmotion_last_error(), "index 38 is out of range, the skeleton has 38 joints") != NULL);
+  CHECK(convmotion_model_joint_index(cmu, "lhand") == 24);
+  CHECK(convmotion_model_joint_index(cmu, "hand") == -1);
+  CHECK(strstr(convmotion_last_error(), "skeleton 'cmu' has no joint \"hand\"") != NULL);
+  CHECK(convmotion_model_joints(fixture) == -1);
+  CHECK(strstr(convmotion_last_error(), "has no known skeleton") != NULL);
+
+  /* A zero pose at the root position (1, 2, 3): every joint at its rest place + the root. */
+  float pose[117] = {0}, xyz[38 * 3];
+  pose[0] = 1.f, pose[1] = 2.f, pose[2] = 3.f;
+  CHECK_STATUS(convmotion_forecast_positions(cmu, pose, 117, 1, pose, 117, 1, xyz, 38 * 3), CONVMOTION_OK, NULL);
+  CHECK(fabsf(xyz[0] - 25.4f / 0.45f) < 1e-3f && fabsf(xyz[1] - 2 * 25.4f / 0.45f) < 1e-3f &&
+        fabsf(xyz[2] - 3 * 25.4f / 0.45f) < 1e-3f);
+  CHECK_STATUS(convmotion_forecast_positions(cmu, pose, 117, 1, pose, 117, 1, xyz, 38 * 3 - 1),
+               CONVMOTION_ERROR_ARGUMENT, "out holds 113 floats, expected horizon 1 x joints 38 x 3 = 114");
+
+  /* A real frame (walking_1.txt's first) is within the training data; far off, it is not. */
+  float walk[117];
+  snprintf(path, sizeof path, "%s/../../data/samples/walking_1.txt", fixtures);
+  size_t size = 0;
+  char* text = read_file(path, &size);
+  CHECK(text != NULL);
+  if (text != NULL) {
+    char* p = text;
+    for (int k = 0; k < 117; ++k) {
+      walk[k] = strtof(p, &p);
+      if (*p == ',') ++p;
+    }
+    free(text);
+    CHECK(convmotion_model_first_diverged_frame(cmu, walk, 117, 1) == -1);
+    for (int k = 3; k < 117; ++k) walk[k] += 1e4f;
+    CHECK(convmotion_model_first_diverged_frame(cmu, walk, 117, 1) == 0);
+  }
+  CHECK(convmotion_model_first_diverged_frame(cmu, pose, 116, 1) == -2);
+  CHECK(strstr(convmotion_last_error(), "poses holds 116 floats") != NULL);
+
+  convmotion_stream* stream = NULL;
+  CHECK_STATUS(convmotion_stream_create(cmu, &stream), CONVMOTION_OK, NULL);
+  int pushed = -1, reset = -1;
+  CHECK_STATUS(convmotion_stream_push_timed(stream, 10.0, pose, 117, &pushed, &reset), CONVMOTION_OK, NULL);
+  CHECK(pushed == 1 && reset == 0);
+  CHECK_STATUS(convmotion_stream_push_timed(stream, 95.0, pose, 117, &pushed, &reset), CONVMOTION_OK, NULL);
+  CHECK(pushed == 2 && reset == 0);
+  CHECK_STATUS(convmotion_stream_push_timed(stream, 95.0, pose, 117, &pushed, &reset), CONVMOTION_ERROR_FAILED,
+               "repeats the previous frame's time");
+  CHECK_STATUS(convmotion_stream_set_max_gap_ms(stream, 50.0), CONVMOTION_OK, NULL);
+  CHECK_STATUS(convmotion_stream_push_timed(stream, 200.0, pose, 117, NULL, &reset), CONVMOTION_OK, NULL);
+  CHECK(reset == 1 && convmotion_stream_frames_pushed(stream) == 1);
+  CHECK_STATUS(convmotion_stream_set_max_gap_ms(stream, 0.0), CONVMOTION_ERROR_ARGUMENT, "max_gap_ms must be > 0");
+  CHECK_STATUS(convmotion_stream_push_timed(stream, 300.0, pose, 116, NULL, NULL), CONVMOTION_ERROR_ARGUMENT,
+               "frame holds 116 floats");
+  convmotion_stream_free(stream);
+  convmotion_model_free(cmu);
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     fprintf(stderr, "usage: test_c_api <fixtures dir>\n");
@@ -421,6 +487,7 @@ int main(int argc, char** argv) {
   CHECK_STATUS(convmotion_model_load(model_path, &model), CONVMOTION_OK, NULL);
   if (model == NULL) return 1;
   test_getters(model);
+  test_robotics(fixtures, model);
   test_forecaster(model, &seeds, &want, &logits);
   test_stream(model, &seeds, &want);
   convmotion_model_free(model);

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "convmotion/convmotion.hpp"
+#include "convmotion/kinematics.hpp"
 #include "csv.hpp"
 #include "kernels/packed_gemm.hpp"
 #include "safetensors.hpp"
@@ -392,7 +393,7 @@ TEST_F(CliBadInput, BadModelFile) {
   testing::write_text(dir_.path("bad.safetensors"), "this is not a model");
   const CommandResult r = motionpred("predict --model " + quote(dir_.path("bad.safetensors")) + " --input " +
                                      quote(dir_.path("seed.csv")) + " --output " + quote(dir_.path("out.csv")));
-  expect_one_line_error(r, {dir_.path("bad.safetensors") + ": header length", "runs past the end of the file"});
+  expect_one_line_error(r, {dir_.path("bad.safetensors") + ": not a safetensors file", "text beginning 'this is '"});
   EXPECT_FALSE(testing::file_exists(dir_.path("out.csv")));
   const CommandResult missing = motionpred("info --model " + quote(dir_.path("none.safetensors")));
   expect_one_line_error(missing, {dir_.path("none.safetensors") + ": cannot open"});
@@ -603,6 +604,144 @@ TEST_F(CliBadInput, DivergingForecastWritesNothing) {
   std::printf("[ diverge ] %s", r.err.c_str());
   EXPECT_FALSE(testing::file_exists(out));
   EXPECT_EQ(dir_entries(dir_.dir()), (std::vector<std::string>{"diverging.safetensors", "seed.csv"}));
+}
+
+// ---- robots: positions out, convert, the divergence warning, messages for a wrong guess ----
+
+const std::string kRepo = std::string(CONVMOTION_FIXTURES_DIR) + "/../..";
+const std::string kShipped = kRepo + "/weights/cmu.safetensors";
+const std::string kWalking = kRepo + "/data/samples/walking_1.txt";
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  size_t begin = 0;
+  while (begin < text.size()) {
+    const size_t end = text.find('\n', begin);
+    out.push_back(text.substr(begin, end - begin));
+    begin = end == std::string::npos ? text.size() : end + 1;
+  }
+  return out;
+}
+
+TEST(CliPositions, PredictWritesNamedJointPositionsOfTheForecast) {
+  TempDir dir;
+  const CommandResult raw = motionpred("predict -q -m " + quote(kShipped) + " -i " + quote(kWalking) +
+                                       " --every 2 -H 5 -o " + quote(dir.path("raw.csv")));
+  ASSERT_EQ(raw.exit_code, 0) << raw.err;
+  const CommandResult pos = motionpred("predict -q -m " + quote(kShipped) + " -i " + quote(kWalking) +
+                                       " --every 2 -H 5 --output-format positions -o " + quote(dir.path("pos.csv")));
+  ASSERT_EQ(pos.exit_code, 0) << pos.err;
+  const std::vector<std::string> lines = lines_of(testing::read_text(dir.path("pos.csv")));
+  ASSERT_EQ(lines.size(), 6u);
+  EXPECT_EQ(lines[0].rfind("root.x,root.y,root.z,lhipjoint.x,", 0), 0u) << lines[0];
+  const Skeleton& sk = skeleton(SkeletonKind::kCmu);
+  EXPECT_EQ(lines[0], positions_csv_header(sk));
+  // The same numbers as the library's positions of the raw forecast.
+  const PoseTable forecast = read_pose_csv(dir.path("raw.csv"), 117);
+  const PoseTable table = read_pose_csv(dir.path("pos.csv"), 114);
+  std::vector<float> want(5 * 114);
+  world_positions(sk, forecast.values.data(), 5, 40, want.data());
+  EXPECT_EQ(table.values, want);
+}
+
+TEST(CliPositions, ConvertTurnsAPoseFileIntoPositions) {
+  TempDir dir;
+  const CommandResult r = motionpred("convert -m " + quote(kShipped) + " -i " + quote(kWalking) +
+                                     " --every 2 --to positions -o " + quote(dir.path("walk.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PoseTable t = read_pose_csv(dir.path("walk.csv"), 114);
+  EXPECT_EQ(t.rows, 180);
+  // The hips start at the file's first root position, in millimetres.
+  EXPECT_NEAR(t.values[0], 4.4005 * 56.444, 1e-2);
+  EXPECT_NEAR(t.values[1], 17.8934 * 56.444, 1e-2);
+  const CommandResult bad = motionpred("convert -m " + quote(kShipped) + " -i " + quote(kWalking) + " --to xyz -o " +
+                                       quote(dir.path("x.csv")));
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_FALSE(testing::file_exists(dir.path("x.csv")));
+}
+
+TEST(CliPositions, ConvertPositionsBackToRawRoundTrips) {
+  TempDir dir;
+  ASSERT_EQ(motionpred("convert -m " + quote(kShipped) + " -i " + quote(kWalking) + " --every 2 --to positions -o " +
+                       quote(dir.path("p.csv")))
+                .exit_code,
+            0);
+  const CommandResult r = motionpred("convert -m " + quote(kShipped) + " -i " + quote(dir.path("p.csv")) +
+                                     " --to raw -o " + quote(dir.path("r.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(motionpred("convert -m " + quote(kShipped) + " -i " + quote(dir.path("r.csv")) + " --to positions -o " +
+                       quote(dir.path("p2.csv")))
+                .exit_code,
+            0);
+  const PoseTable a = read_pose_csv(dir.path("p.csv"), 114), b = read_pose_csv(dir.path("p2.csv"), 114);
+  ASSERT_EQ(a.values.size(), b.values.size());
+  for (size_t i = 0; i < a.values.size(); ++i) ASSERT_NEAR(a.values[i], b.values[i], 1e-3) << i;
+}
+
+TEST(CliPositions, PredictReadsJointPositionsAsInput) {
+  TempDir dir;
+  ASSERT_EQ(motionpred("convert -m " + quote(kShipped) + " -i " + quote(kWalking) + " --every 2 --to positions -o " +
+                       quote(dir.path("p.csv")))
+                .exit_code,
+            0);
+  const CommandResult r =
+      motionpred("predict -q -m " + quote(kShipped) + " -i " + quote(dir.path("p.csv")) +
+                 " --input-format positions -H 5 --output-format positions -o " + quote(dir.path("f.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_pose_csv(dir.path("f.csv"), 114).rows, 5);
+}
+
+TEST(CliDivergence, ALongForecastWarnsWhereItLeftTheTrainingData) {
+  TempDir dir;
+  const CommandResult r = motionpred("predict -q -m " + quote(kShipped) + " -i " + quote(kWalking) +
+                                     " --every 2 -H 3000 -o " + quote(dir.path("f.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(
+      r.err.rfind("motionpred: warning: " + kWalking + ": the forecast leaves the training data's range at frame ", 0),
+      0u)
+      << r.err;
+  EXPECT_NE(r.err.find("> 50); the frames from there on are not meaningful\n"), std::string::npos) << r.err;
+  const CommandResult fine = motionpred("predict -q -m " + quote(kShipped) + " -i " + quote(kWalking) +
+                                        " --every 2 -H 25 -o " + quote(dir.path("g.csv")));
+  ASSERT_EQ(fine.exit_code, 0) << fine.err;
+  EXPECT_EQ(fine.err, "");
+}
+
+TEST(CliMessages, ASpaceSeparatedFileIsToldToUseCommas) {
+  TempDir dir;
+  std::string text;
+  for (int f = 0; f < 60; ++f) {
+    for (int k = 0; k < 117; ++k) text += (k ? " " : "") + std::string("0.1");
+    text += "\n";
+  }
+  testing::write_text(dir.path("seed.txt"), text);
+  const CommandResult r = motionpred("predict -m " + quote(kShipped) + " -i " + quote(dir.path("seed.txt")) + " -o " +
+                                     quote(dir.path("out.csv")));
+  expect_one_line_error(r, {dir.path("seed.txt") + ":1:4: field 1: expected comma-separated numbers"});
+  EXPECT_FALSE(testing::file_exists(dir.path("out.csv")));
+}
+
+TEST(CliMessages, AHuman36mFileForTheCmuModelNamesTheDataset) {
+  TempDir dir;
+  std::string text;
+  for (int f = 0; f < 60; ++f) {
+    for (int k = 0; k < 99; ++k) text += (k ? "," : "") + std::string("0.1");
+    text += "\n";
+  }
+  testing::write_text(dir.path("h36m.txt"), text);
+  const CommandResult r = motionpred("predict -m " + quote(kShipped) + " -i " + quote(dir.path("h36m.txt")) + " -o " +
+                                     quote(dir.path("out.csv")));
+  expect_one_line_error(r, {dir.path("h36m.txt") + ":1:", "line has 99 numbers, expected 117",
+                            "99 numbers a line is a Human3.6M pose: use a Human3.6M model"});
+  EXPECT_FALSE(testing::file_exists(dir.path("out.csv")));
+}
+
+TEST(CliMessages, APoseFileGivenAsTheModelIsNotASafetensorsFile) {
+  TempDir dir;
+  const CommandResult r =
+      motionpred("predict -m " + quote(kWalking) + " -i " + quote(kWalking) + " -o " + quote(dir.path("out.csv")));
+  expect_one_line_error(r, {kWalking + ": not a safetensors file", "text beginning '4.4005,1'"});
+  EXPECT_FALSE(testing::file_exists(dir.path("out.csv")));
 }
 
 }  // namespace

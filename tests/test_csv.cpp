@@ -215,8 +215,13 @@ TEST(Csv, TrailingGarbageInANumber) {
   EXPECT_EQ(error_of("1,2\n3,1e\n", 2), "seed.csv:2:4: field 2: trailing characters 'e' after the number in '1e'");
   EXPECT_EQ(error_of("1,1e+\n", 2), "seed.csv:1:4: field 2: trailing characters 'e+' after the number in '1e+'");
   EXPECT_EQ(error_of("0x10,1\n", 2), "seed.csv:1:2: field 1: trailing characters 'x10' after the number in '0x10'");
-  EXPECT_EQ(error_of("1,2 3\n", 2), "seed.csv:1:4: field 2: trailing characters ' 3' after the number in '2 3'");
-  EXPECT_EQ(error_of("1\t2\n", 2), "seed.csv:1:2: field 1: trailing characters '?2' after the number in '1?2'");
+  // Numbers separated by blanks: the file is not comma-separated, and the message says so.
+  EXPECT_EQ(error_of("1,2 3\n", 2),
+            "seed.csv:1:4: field 2: expected comma-separated numbers, got '2 3' (numbers separated by spaces or tabs)");
+  EXPECT_EQ(error_of("1\t2\n", 2),
+            "seed.csv:1:2: field 1: expected comma-separated numbers, got '1?2' (numbers separated by spaces or tabs)");
+  EXPECT_EQ(error_of("1 2\n", 2),
+            "seed.csv:1:2: field 1: expected comma-separated numbers, got '1 2' (numbers separated by spaces or tabs)");
   EXPECT_EQ(error_of("1,2\r3\n", 2), "seed.csv:1:4: field 2: trailing characters '?3' after the number in '2?3'");
 }
 

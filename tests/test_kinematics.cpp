@@ -2,7 +2,9 @@
 // vectors, child rotation applied before the parent's) and the derived body sides.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <random>
 #include <set>
@@ -270,6 +272,138 @@ TEST(Kinematics, AnInconsistentSkeletonIsAnErrorNotAnOverflow) {
   EXPECT_EQ(error_of(order),
             "forward_kinematics: skeleton 'cmu': joint 5 has parent 9, expected -1 or a joint before it");
   EXPECT_EQ(error_of(cmu()), "no error");
+}
+
+TEST(Kinematics, EveryJointHasAUniqueNameAndTheCountsAre38And32) {
+  for (const Skeleton* s : {&cmu(), &h36m()}) {
+    ASSERT_EQ(static_cast<int>(s->joint_names.size()), s->joints) << s->name;
+    const std::set<std::string> unique(s->joint_names.begin(), s->joint_names.end());
+    EXPECT_EQ(unique.size(), s->joint_names.size()) << s->name;
+  }
+  EXPECT_EQ(cmu().joint_names.size(), 38u);
+  EXPECT_EQ(h36m().joint_names.size(), 32u);
+  EXPECT_EQ(cmu().joint_names[0], "root");
+  EXPECT_EQ(h36m().joint_names[0], "Hips");
+}
+
+// The names were assigned by tree position; the sides are derived from the rest pose, so a
+// name on the wrong side of the body would show a mislabelled chain.
+TEST(Kinematics, JointNamesAgreeWithTheDerivedBodySides) {
+  for (int j = 0; j < cmu().joints; ++j) {
+    const std::string& n = cmu().joint_names[j];
+    if (n == "lowerback" || n == "lowerneck") continue;
+    const Side want = n[0] == 'l' ? Side::kLeft : n[0] == 'r' && n != "root" ? Side::kRight : Side::kCentre;
+    EXPECT_EQ(cmu().side[j], want) << n;
+  }
+  for (int j = 0; j < h36m().joints; ++j) {
+    const std::string& n = h36m().joint_names[j];
+    const bool left = n.rfind("Left", 0) == 0 || n.rfind("L_", 0) == 0;
+    const bool right = n.rfind("Right", 0) == 0 || n.rfind("R_", 0) == 0;
+    EXPECT_EQ(h36m().side[j], left ? Side::kLeft : right ? Side::kRight : Side::kCentre) << n;
+  }
+  // End sites sit below the joint they are named after.
+  EXPECT_EQ(cmu().parents[joint_index(cmu(), "ltoes_end")], joint_index(cmu(), "ltoes"));
+  EXPECT_EQ(h36m().parents[joint_index(h36m(), "Head_Site")], joint_index(h36m(), "Head"));
+}
+
+TEST(Kinematics, JointIndexFindsANameAndRejectsAnUnknownOne) {
+  EXPECT_EQ(joint_index(cmu(), "lhumerus"), 21);
+  EXPECT_EQ(joint_index(h36m(), "RightHand"), 27);
+  try {
+    joint_index(h36m(), "righthand");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "skeleton 'h36m' has no joint \"righthand\" (did you mean \"RightHand\"?)");
+  }
+  try {
+    joint_index(cmu(), "elbow");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("skeleton 'cmu' has no joint \"elbow\" (joints: root, lhipjoint, ", 0), 0u) << what;
+  }
+}
+
+TEST(Kinematics, PositionsHeaderNamesEveryJointsThreeAxes) {
+  const std::string h = positions_csv_header(h36m());
+  EXPECT_EQ(h.rfind("Hips.x,Hips.y,Hips.z,RightUpLeg.x,", 0), 0u) << h;
+  EXPECT_EQ(std::count(h.begin(), h.end(), ','), 3 * 32 - 1);
+  EXPECT_EQ(h.substr(h.size() - 20), "y,R_Wrist_End_Site.z") << h;
+}
+
+TEST(Kinematics, CmuWorldPositionsAreTheSkeletonInMillimetresPlusTheRoot) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> raw(2 * 117);
+  for (float& v : raw) v = u(rng);
+  raw[0] = 4.f, raw[1] = 17.f, raw[2] = -20.f;
+  // The AMC unit (1/0.45 inch) for the root; the offsets' unit measured against it (1/64).
+  EXPECT_NEAR(cmu().root_mm, 25.4 / 0.45, 1e-12);
+  EXPECT_NEAR(cmu().offset_mm, 25.4 / 0.45 / 64, 1e-12);
+  EXPECT_EQ(h36m().root_mm, 1.0);
+  EXPECT_EQ(h36m().offset_mm, 1.0);
+  std::vector<float> world(2 * 38 * 3);
+  world_positions(cmu(), raw.data(), 2, 40, world.data());
+  for (int f = 0; f < 2; ++f) {
+    const std::vector<float> local = fk(cmu(), std::vector<float>(raw.begin() + 117 * f, raw.begin() + 117 * (f + 1)));
+    for (int j = 0; j < 38; ++j)
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(world[(f * 38 + j) * 3 + c], local[3 * j + c] * cmu().offset_mm + raw[117 * f + c] * cmu().root_mm,
+                    2e-3)
+            << f << " " << j << " " << c;
+  }
+}
+
+// The measured unit ratio (docs/API.md): with the documented root scale the foot on the
+// ground moves less between frames than with a scale 10% off either way.
+TEST(Kinematics, CmuRootScaleKeepsTheStanceFootInPlace) {
+  const PoseTable t = read_pose_csv(std::string(CONVMOTION_FIXTURES_DIR) + "/../../data/samples/walking_1.txt", 117);
+  std::vector<float> raw;
+  for (int r = 0; r < t.rows; r += 2)
+    raw.insert(raw.end(), t.values.begin() + r * 117, t.values.begin() + (r + 1) * 117);
+  const int frames = static_cast<int>(raw.size() / 117);
+  auto slip = [&](double scale) {
+    Skeleton s = cmu();
+    s.root_mm *= scale;
+    std::vector<float> w(static_cast<size_t>(frames) * 38 * 3);
+    world_positions(s, raw.data(), frames, 40, w.data());
+    const int lt = joint_index(s, "ltoes"), rt = joint_index(s, "rtoes");
+    double total = 0;
+    for (int f = 1; f < frames; ++f) {
+      const float* a = &w[(f - 1) * 114];
+      const float* b = &w[f * 114];
+      const int toe = b[3 * lt + 1] < b[3 * rt + 1] ? lt : rt;
+      total += std::hypot(b[3 * toe] - a[3 * toe], b[3 * toe + 2] - a[3 * toe + 2]);
+    }
+    return total / (frames - 1);
+  };
+  const double documented = slip(1.0);
+  std::printf("lower toe's horizontal slip, mm a frame: root scale x0.9 %.3f, x1 %.3f, x1.1 %.3f\n", slip(0.9),
+              documented, slip(1.1));
+  EXPECT_LT(documented, slip(0.9));
+  EXPECT_LT(documented, slip(1.1));
+  EXPECT_LT(documented, 5.0);  // mm a frame: ~3.9
+}
+
+// Hand-computed: 10 units forward (+z) per 20 ms capture frame and a quarter turn about +y a
+// frame; at 40 ms a model frame spans two capture frames.
+TEST(Kinematics, H36mDeltaRootIntegratesAsRevertCoordinateSpace) {
+  std::vector<float> raw(3 * 99, 0.f);
+  for (int f = 0; f < 3; ++f) {
+    raw[99 * f + 2] = 10.f;
+    raw[99 * f + 4] = static_cast<float>(kHalfPi);
+  }
+  std::vector<float> w(3 * 32 * 3);
+  RootState state;
+  world_positions(h36m(), raw.data(), 3, 40, w.data(), &state);
+  const float want[3][3] = {{0, 0, 20}, {-20, 0, 20}, {-20, 0, 0}};
+  for (int f = 0; f < 3; ++f)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(w[f * 96 + c], want[f][c], 1e-4) << f << " " << c;
+  EXPECT_NEAR(state.translation[0], -20, 1e-4);
+  // A forecast continues the trajectory its seed integrated.
+  const std::vector<float> seed(raw.begin(), raw.begin() + 2 * 99), forecast(raw.begin() + 2 * 99, raw.end());
+  const std::vector<float> f = forecast_positions(h36m(), seed.data(), 2, forecast.data(), 1, 40);
+  for (int i = 0; i < 96; ++i) EXPECT_FLOAT_EQ(f[i], w[2 * 96 + i]) << i;
 }
 
 }  // namespace

@@ -125,6 +125,17 @@ CONVMOTION_API void convmotion_stream_free(convmotion_stream* stream);
 /* frame: raw_dim floats (frame_len must equal raw_dim); CONVMOTION_ERROR_FAILED for a
  * non-finite value, in which case the frame is not added. */
 CONVMOTION_API int convmotion_stream_push(convmotion_stream* stream, const float* frame, size_t frame_len);
+/* A timestamped frame from a source with its own, uneven rate, resampled onto the model's
+ * frame_ms grid (convmotion.hpp, StreamingForecaster::push(time_ms, frame): root position
+ * interpolated linearly, joint rotations by quaternion slerp). frames_pushed_now (may be
+ * NULL) receives the grid frames this call pushed; reset (may be NULL) 1 when the gap since
+ * the previous frame exceeded the stream's max gap (200 ms unless set) and the history was
+ * dropped first, else 0. A time not after the previous frame's (a duplicate included) or a
+ * non-finite value: CONVMOTION_ERROR_FAILED, nothing changed. */
+CONVMOTION_API int convmotion_stream_push_timed(convmotion_stream* stream, double time_ms, const float* frame,
+                                                size_t frame_len, int* frames_pushed_now, int* reset);
+/* The longest gap (ms, > 0) push_timed interpolates over. */
+CONVMOTION_API int convmotion_stream_set_max_gap_ms(convmotion_stream* stream, double max_gap_ms);
 /* Forgets every frame pushed (e.g. after a tracking loss). */
 CONVMOTION_API int convmotion_stream_reset(convmotion_stream* stream);
 /* 1 when at least seed_length frames were pushed since creation or reset, 0 when not,
@@ -135,6 +146,30 @@ CONVMOTION_API int64_t convmotion_stream_frames_pushed(const convmotion_stream* 
 /* out: horizon x raw_dim floats (out_len must equal that), horizon >= 1.
  * CONVMOTION_ERROR_NOT_READY before seed_length frames were pushed. */
 CONVMOTION_API int convmotion_stream_forecast(convmotion_stream* stream, int horizon, float* out, size_t out_len);
+
+/* ---- Forecast checks and positions --------------------------------------------------- */
+
+/* The first frame (0-based) of `frames` raw poses whose largest |normalized value| exceeds
+ * CONVMOTION_DIVERGENCE_THRESHOLD (the forecast has left what the model knows), or -1 when
+ * none does; -2 (error set) for a bad argument. poses_len must be frames x raw_dim. */
+#define CONVMOTION_DIVERGENCE_THRESHOLD 50.0f
+CONVMOTION_API int convmotion_model_first_diverged_frame(const convmotion_model* model, const float* poses,
+                                                         size_t poses_len, int frames);
+
+/* The model's skeleton (from its dataset: "cmu" or "h36m"): joints, or -1 (error set) when the
+ * dataset has none. */
+CONVMOTION_API int convmotion_model_joints(const convmotion_model* model);
+/* Name of joint `index` (CMU's ASF names, Human3.6M's), or NULL (error set). Static storage. */
+CONVMOTION_API const char* convmotion_model_joint_name(const convmotion_model* model, int index);
+/* Index of the joint called `name`, or -1 (error set, naming the skeleton). */
+CONVMOTION_API int convmotion_model_joint_index(const convmotion_model* model, const char* name);
+
+/* World-frame joint positions (millimetres, root translation included) of a forecast,
+ * continuing its seed's trajectory: seed seed_frames x raw_dim floats, forecast horizon x
+ * raw_dim, out horizon x joints x 3 (each *_len must equal that). */
+CONVMOTION_API int convmotion_forecast_positions(const convmotion_model* model, const float* seed, size_t seed_len,
+                                                 int seed_frames, const float* forecast, size_t forecast_len,
+                                                 int horizon, float* out, size_t out_len);
 
 #ifdef __cplusplus
 } /* extern "C" */

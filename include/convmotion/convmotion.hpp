@@ -74,6 +74,16 @@ class CONVMOTION_API Model {
   // short-term window encoded from scratch), as SPEC section 1 counts them. horizon >= 1.
   int64_t multiply_adds(int horizon) const;
 
+  // How far poses lie from the data the model was trained on: per frame, the largest
+  // |(x - mean) / std| over the dims the network sees (norm.dims_to_use), +inf for a
+  // non-finite value. raw: frames x raw_dim; extent: frames floats, written.
+  void normalized_extent(const float* raw, int frames, float* extent) const;
+  // No frame of the CMU training or test data reaches 32.5 with the shipped model (docs/API.md):
+  // above this a forecast has left what the model knows, and its values mean nothing.
+  static constexpr float kDivergenceThreshold = 50.f;
+  // The first frame (0-based) whose normalized_extent exceeds `threshold`, or -1 when none does.
+  int first_diverged_frame(const float* raw, int frames, float threshold = kDivergenceThreshold) const;
+
   // Internal (src/model_impl.hpp: the packed weights the engine reads); not part of the
   // API. Use load().
   struct Impl;
@@ -84,6 +94,25 @@ class CONVMOTION_API Model {
  private:
   std::unique_ptr<const Impl> impl_;
 };
+
+// A pose file: one frame a line, comma-separated finite numbers (the datasets' format; a
+// gzip-compressed file is read as the text it holds; an optional first line of column names is
+// skipped). Strict: errors name the file, line and column.
+struct PoseFile {
+  int frames = 0, width = 0;
+  std::vector<float> values;  // frames x width, row-major
+  std::vector<int> lines;     // 1-based line of each frame in the file
+};
+// width: numbers a line (a model's raw_dim), or -1 to take the first line's. every >= 1: keep
+// frames 0, every, 2 * every, ... (the CMU and Human3.6M files want 2).
+CONVMOTION_API PoseFile read_pose_file(const std::string& path, int width = -1, int every = 1);
+
+// The installed data folder, share/convmotion (the shipped models, e.g. data_dir() +
+// "/cmu.safetensors", and skeletons.json): $CONVMOTION_DATA_DIR when set, else
+// ../share/convmotion beside the library or program holding this code (so a relocated install
+// still finds its own), else the install prefix configured at build time. Throws Error naming
+// every place tried when none is a directory.
+CONVMOTION_API std::string data_dir();
 
 // Runs forecasts. All scratch memory is allocated by the constructor; forecast() allocates
 // nothing (larger batches run in chunks of max_batch, and each worker forecasts its share 8
@@ -143,8 +172,34 @@ class CONVMOTION_API StreamingForecaster {
   StreamingForecaster& operator=(StreamingForecaster&&) noexcept;
 
   void push(const float* raw_frame);  // raw_dim floats; throws Error on a non-finite value
-  void reset();                       // forget every frame pushed
-  bool ready() const;                 // at least seed_length frames pushed
+  // As push(raw_frame), but the frame's length is checked: Error unless it is raw_dim.
+  void push(const std::vector<float>& raw_frame);
+
+  // Timestamped frames from a source with its own, uneven rate (a tracker), resampled onto
+  // the model's grid of frame_ms steps. The first timed frame starts the grid (it is pushed
+  // as is, at time_ms); every later one pushes each grid frame up to its time, interpolated
+  // from it and the frame before it: the root position linearly, each joint's exp-map
+  // rotation on the sphere (quaternion slerp, the shorter way; the result is the exp-map
+  // nearest the linear blend of the two, so it stays in the inputs' range of angles). A
+  // frame exactly on a grid time is pushed bit for bit.
+  //  - A gap longer than max_gap_ms() since the previous frame is not bridged: the history is
+  //    reset (as reset()), the grid restarts at this frame, and `reset` says so.
+  //  - A time_ms before or equal to the previous frame's is an Error (a duplicate too: two
+  //    different poses cannot both be the truth at one instant); nothing is changed.
+  //  - A non-finite time_ms or value is an Error; nothing is changed.
+  // A plain push() in between ends the timed sequence: the next timed frame starts a new grid
+  // (the frames pushed so far are kept).
+  struct TimedPush {
+    int frames = 0;      // grid frames pushed by this call (0 when the frame falls between two)
+    bool reset = false;  // the gap was too long: the history was dropped first
+  };
+  TimedPush push(double time_ms, const float* raw_frame);
+  static constexpr double kDefaultMaxGapMs = 200.0;  // 5 frames at 40 ms
+  void set_max_gap_ms(double ms);                    // > 0; Error otherwise
+  double max_gap_ms() const;
+
+  void reset();        // forget every frame pushed (and the timed grid)
+  bool ready() const;  // at least seed_length frames pushed
   int64_t frames_pushed() const;
   // horizon x raw_dim raw poses; throws Error when not ready().
   void forecast(int horizon, float* out);

@@ -6,9 +6,11 @@
 //   convmotion::forward_kinematics(sk, raw_frame, xyz.data());
 //
 // The skeleton facts (parents, bone offsets, bones to draw) are the authors' visualisation
-// data, compiled into the library from data/skeletons.json. Positions are in the skeleton's
-// units (about millimetres for both). In the rest frame (a zero pose) the body stands along
-// +y with the toes pointing +z, so the person's left is +x.
+// data, compiled into the library from data/skeletons.json. forward_kinematics gives positions
+// in the skeleton's offset units; world_positions gives millimetres in the world frame, root
+// translation included (docs/API.md says how each dataset's units were established). In the
+// rest frame (a zero pose) the body stands along +y with the toes pointing +z, so the
+// person's left is +x.
 #pragma once
 
 #include <string>
@@ -27,6 +29,15 @@ struct Bone {
   Side side = Side::kCentre;
 };
 
+// How raw[0:6] (root position, root rotation) is to be read.
+enum class RootEncoding {
+  kAbsolute,  // CMU: the root's position and rotation in the world frame
+  // Human3.6M as Martinez et al. prepared it: raw[0:3] is the displacement over one capture
+  // frame (root_delta_ms) in the previous frame's root frame, raw[3:6] the rotation relative
+  // to the previous frame's (their revert_coordinate_space integrates them).
+  kDelta,
+};
+
 struct Skeleton {
   SkeletonKind kind = SkeletonKind::kCmu;
   std::string name;           // "cmu" or "h36m"
@@ -36,7 +47,21 @@ struct Skeleton {
   std::vector<float> offset;  // joints x 3: joint i's bone vector in its parent's frame
   std::vector<Bone> bones;    // the bones to draw (the authors' figure choice)
   std::vector<Side> side;     // per joint: which side of the body it belongs to
+  // Per joint, unique: CMU's ASF bone names (an end site: <bone>_end), Human3.6M's skeleton
+  // names (its repeated "Site" ends: <parent>_Site).
+  std::vector<std::string> joint_names;
+  double offset_mm = 1.0;  // millimetres per unit of `offset`
+  double root_mm = 1.0;    // millimetres per unit of raw[0:3]
+  RootEncoding root_encoding = RootEncoding::kAbsolute;
+  int root_delta_ms = 0;  // kDelta: the capture interval the displacements are measured over
 };
+
+// Index of the joint called `name` (exact, case-sensitive); throws Error naming the skeleton
+// and the unknown name (and a joint whose name differs only in case, if there is one).
+CONVMOTION_API int joint_index(const Skeleton& skeleton, const std::string& name);
+// "<joint>.x,<joint>.y,<joint>.z,..." for every joint in order, no newline: the header row of
+// a positions CSV.
+CONVMOTION_API std::string positions_csv_header(const Skeleton& skeleton);
 
 // Built once, on first use, from the embedded data; safe to call from any thread.
 CONVMOTION_API const Skeleton& skeleton(SkeletonKind kind);
@@ -59,6 +84,45 @@ enum class RootPosition { kIgnore, kApply };
 // that is not an earlier joint.
 CONVMOTION_API void forward_kinematics(const Skeleton& skeleton, const float* raw_pose, float* xyz,
                                        RootPosition root = RootPosition::kIgnore);
+
+// The root's world pose carried from frame to frame for a kDelta skeleton (ignored by kAbsolute
+// ones): a row-vector rotation, as forward_kinematics uses, and a translation in millimetres.
+// The default is the identity at the origin: the world frame is then the first frame's root
+// frame.
+struct RootState {
+  double rotation[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  double translation[3] = {0, 0, 0};
+};
+
+// World-frame joint positions in millimetres, root translation included, of `frames`
+// consecutive raw poses `frame_ms` apart (frame_ms > 0; a model's config().frame_ms).
+// xyz_mm: frames x joints x 3 floats, written. kAbsolute: each frame on its own. kDelta:
+// frame t's root = state before it advanced by its displacement (scaled by
+// frame_ms / root_delta_ms: one delta stands for every capture frame the model's frame spans)
+// and its relative rotation; `state` (nullptr: start at the identity) is read and left at
+// the last frame, so consecutive calls continue one trajectory. Throws Error as
+// forward_kinematics does, and for frames < 0 or frame_ms <= 0.
+CONVMOTION_API void world_positions(const Skeleton& skeleton, const float* raw, int frames, int frame_ms, float* xyz_mm,
+                                    RootState* state = nullptr);
+
+// Positions of a forecast in the world frame of its seed: the seed's root is integrated
+// first (kDelta), so the forecast's frames continue where the seed left off. seed:
+// seed_frames x raw_dim, forecast: horizon x raw_dim; returns horizon x joints x 3 mm.
+CONVMOTION_API std::vector<float> forecast_positions(const Skeleton& skeleton, const float* seed, int seed_frames,
+                                                     const float* forecast, int horizon, int frame_ms);
+
+// Inverse of world_positions for a kAbsolute skeleton: world-frame joint positions (mm) of
+// `frames` frames -> raw poses. Each joint's rotation is solved from its bones' directions:
+// the swing that takes the rest bone to the observed one, plus the twist about the bone that
+// positions cannot show, chosen as small as possible when the joint has one child (and, when
+// it has several, fitted to all of them); over time the twist (and any rotation of a joint
+// with no bone to show it) is carried from the previous frame, so the result is continuous.
+// raw: frames x raw_dim, written. fit (optional): frames floats, the largest distance (mm)
+// between a joint's given position and where the solved pose puts it. Throws Error for a
+// kDelta skeleton, a non-finite value, or a bone whose observed length is under half or over
+// twice its skeleton length (positions no rotation can reach), naming frame and joint.
+CONVMOTION_API void raw_from_positions(const Skeleton& skeleton, const float* xyz_mm, int frames, float* raw,
+                                       float* fit = nullptr);
 
 // Joint positions of the zero pose (every rotation the identity): the accumulated offsets.
 CONVMOTION_API std::vector<float> rest_pose(const Skeleton& skeleton);
