@@ -50,6 +50,11 @@ string(APPEND CONVMOTION_PC_LIBS_PRIVATE " ${_convmotion_zlib_ldflags} -pthread 
 configure_file(${PROJECT_SOURCE_DIR}/cmake/convmotion.pc.in ${PROJECT_BINARY_DIR}/convmotion.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/convmotion.pc DESTINATION ${CONVMOTION_PC_DIR})
 
+# share/convmotion: the shipped models and the skeletons, where data_dir() looks for them.
+file(GLOB CONVMOTION_SHIPPED_MODELS ${PROJECT_SOURCE_DIR}/weights/*.safetensors)
+install(FILES ${CONVMOTION_SHIPPED_MODELS} ${PROJECT_SOURCE_DIR}/data/skeletons.json
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/convmotion)
+
 if(TARGET motionpred)
   install(TARGETS motionpred RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

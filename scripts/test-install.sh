@@ -41,10 +41,11 @@ configure() {  # source dir, build dir, extra cmake args...
     -DCMAKE_C_FLAGS="$warn" -DCMAKE_CXX_FLAGS="$warn" "$@" >"$dir.log" 2>&1 &&
     cmake --build "$dir" >>"$dir.log" 2>&1 || { cat "$dir.log"; fail "building $src in $dir"; }
 }
-step "building examples/consumer (shared and static) and examples/streaming against the install"
+step "building examples/consumer (shared and static), examples/streaming and examples/robot against the install"
 configure examples/consumer "$tmp/consumer-shared"
 configure examples/consumer "$tmp/consumer-static" -DCONVMOTION_USE_STATIC_LIBS=ON
 configure examples/streaming "$tmp/streaming"
+configure examples/robot "$tmp/robot"
 
 # The shared library keeps OpenBLAS private: nothing of it on the consumer's link line.
 ! grep -q openblas "$tmp/consumer-shared/build.ninja" || fail "OpenBLAS leaks into the shared-library consumer's link"
@@ -204,5 +205,24 @@ else
   "$tmp/consumer-shared/forecast_csv" "$cmu_model" "$cmu_file" 25 2 >"$tmp/cmu.csv" 2>"$tmp/cmu.err" ||
     { cat "$tmp/cmu.err"; fail "forecast_csv on $cmu_file"; }
   [ "$(wc -l <"$tmp/cmu.csv")" -eq 25 ] || fail "forecast_csv on $cmu_file printed $(wc -l <"$tmp/cmu.csv") rows"
+
+  step "examples/robot: tracked positions at an uneven rate in, predicted positions out"
+  "$prefix/bin/motionpred" convert -m "$cmu_model" -i "$cmu_file" --every 2 --to positions -o "$tmp/walk.xyz.csv" ||
+    fail "motionpred convert --to positions"
+  # A tracker's clock: 40 ms on average, each frame up to 9 ms early or late.
+  awk -F, 'NR == 1 { print "time_ms," $0; next } { printf "%d,%s\n", 40 * (NR - 2) + ((NR * 7) % 19) - 9, $0 }' \
+    "$tmp/walk.xyz.csv" >"$tmp/tracked.csv"
+  "$tmp/robot/robot_loop" "$cmu_model" "$tmp/tracked.csv" 400 >"$tmp/robot.csv" 2>"$tmp/robot.err" ||
+    { cat "$tmp/robot.err"; fail "robot_loop"; }
+  head -1 "$tmp/robot.csv" | grep -q '^time_ms,ahead_ms,root.x,root.y,root.z,lhipjoint.x' ||
+    fail "robot_loop's header: $(head -c 80 "$tmp/robot.csv")"
+  [ "$(($(wc -l <"$tmp/robot.csv") % 10))" -eq 1 ] && [ "$(wc -l <"$tmp/robot.csv")" -gt 500 ] ||
+    fail "robot_loop wrote $(wc -l <"$tmp/robot.csv") lines"
+  sed 's/^/  /' "$tmp/robot.err"
+  if [ -f "$prefix/share/convmotion/cmu.safetensors" ]; then
+    # No model given: the installed one, found through data_dir().
+    "$tmp/robot/robot_loop" "$tmp/tracked.csv" 200 >"$tmp/robot2.csv" 2>"$tmp/robot2.err" ||
+      { cat "$tmp/robot2.err"; fail "robot_loop with the installed model"; }
+  fi
 fi
 step "all checks passed"
