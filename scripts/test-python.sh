@@ -24,7 +24,7 @@ python3 -m venv "$work/env"
 "$work/env/bin/pip" install -q "$wheel" "ray[data]==2.60.0" "pytest==9.2.0"
 ext=$(ls "$work"/env/lib/python3*/site-packages/convmotion/_convmotion*.so)
 # What the dynamic linker must find for the extension: the C/C++ runtime and zlib only.
-extra=$(ldd "$ext" | awk '{print $1}' | grep -v -E '^(linux-vdso|/lib64/ld-linux|libc|libm|libstdc\+\+|libgcc_s|libz|libpthread|libdl)\.so' || true)
+extra=$(ldd "$ext" | awk '{print $1}' | grep -v -E '^(linux-vdso\.so|/lib64/ld-linux-x86-64\.so|lib(c|m|stdc\+\+|gcc_s|z|pthread|dl)\.so)' || true)
 if [ -n "$extra" ]; then
   echo "test-python: $ext needs libraries a user may not have: $extra" >&2
   exit 1
