@@ -155,25 +155,19 @@ def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
            "frame_ms": cfg.frame_ms, "horizons_ms": list(E.REPORT_MS), "metrics": ["euler"],
            "actions": {}, "absent_files": {}}
     per = {}
+    # The protocol's files and windows, as tools/eval.py loads and draws them.
+    seqs, absent = E.load_test_set(data_root, stats, layout=layout)
+    missing = dict(a if isinstance(a, tuple) else (a, os.path.join(data_root, "test", a, f"{a}_1.txt"))
+                   for a in absent)
+    drawn_windows = E.test_windows(seqs, windows)
     for a in layout.actions:
-        subs = None
-        if layout is D.H36M:
-            paths, missing = D.h36m_test_files(data_root, a)
-            if missing:
-                out["actions"][a] = "absent"
-                out["absent_files"][a] = missing
-                continue
-            s1, s2 = (stats.normalize(D.subsample(D.read_raw(p, layout.raw_dim))) for p in paths)
-            drawn, w = E.h36m_windows_of(s1, s2, windows)
-            subs, starts = [d[0] for d in drawn], [d[1] for d in drawn]
-        else:
-            p = os.path.join(data_root, "test", a, f"{a}_1.txt")
-            seq = D.load_test_sequence(data_root, a, stats)
-            if seq is None:
-                out["actions"][a] = "absent"
-                out["absent_files"][a] = p
-                continue
-            starts, w = E.windows_of(seq, windows)
+        if a in missing:
+            out["actions"][a] = "absent"
+            out["absent_files"][a] = missing[a]
+            continue
+        drawn, w = drawn_windows[a]
+        subs = [d[0] for d in drawn] if layout is D.H36M else None
+        starts = [d[1] for d in drawn] if layout is D.H36M else drawn
         gt_raw = stats.denormalize(w)
         pred = forecast_raw(model, norm, gt_raw[:, :E.SEED_LEN], E.HORIZON, dtype=torch.float64)
         zv = np.repeat(gt_raw[:, E.SEED_LEN - 1:E.SEED_LEN], E.HORIZON, axis=1)
@@ -201,7 +195,8 @@ def evaluate(model_path: str, data_root: str, windows: int = 8) -> dict:
         return avg
 
     if not per:  # as motionpred eval: a folder without any test file is an error, not a table of NaN
-        raise SystemExit(f"eval_fixture.py: {data_root}: no test files for any {layout.name} action")
+        where = "S5/<action>_<1|2>.txt[.gz]" if layout is D.H36M else "test/<action>/<action>_1.txt"
+        raise SystemExit(f"eval_fixture.py: {data_root}: no {where} for any {'Human3.6M' if layout is D.H36M else 'CMU'} action")
     out["average"] = average([a for a in layout.actions if a in per])
     if layout is D.CMU:
         out["average_5"] = average(list(D.FIVE)) if all(a in per for a in D.FIVE) else None
