@@ -20,6 +20,7 @@ struct EvalOptions {
   int threads = 0;
   bool json = false;
   bool per_window = false;
+  bool from_positions = false;
   std::string plot;                   // error plot file (.png or .svg), empty: none
   std::string plot_metric = "euler";  // which metric the plot draws
 };
@@ -51,6 +52,7 @@ void run_eval(const EvalOptions& o) {
   opt.data_dir = o.data;
   opt.windows = o.windows;
   opt.threads = o.threads;
+  opt.from_positions = o.from_positions;
   const convmotion::eval::Report report = convmotion::eval::evaluate(model, o.model, opt);
   if (!o.plot.empty()) write_plot(report, o);
   // Nothing is printed until every action is done, so a failure leaves no partial table.
@@ -84,6 +86,9 @@ Run add_eval(CLI::App& app) {
   sub->add_option("--plot-metric", o->plot_metric, "the metric --plot draws")
       ->check(CLI::IsMember({"euler", "mpjpe"}))
       ->capture_default_str();
+  sub->add_flag("--from-positions", o->from_positions,
+                "also forecast from each seed as a tracker would give it: world-frame joint positions solved back "
+                "into raw poses (predictor 'from positions')");
   sub->add_flag("--json", o->json, "print one JSON object instead of the table");
   sub->add_flag("--per-window", o->per_window,
                 "also print every window's own errors (its start, model and zero-velocity), after each action's mean");

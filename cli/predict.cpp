@@ -32,6 +32,8 @@ struct PredictOptions {
 struct Sequence {
   std::vector<float> seed;   // seed_length x raw_dim
   std::vector<float> truth;  // up to horizon x raw_dim, may be empty
+  bool has_root = false;     // positions in: the root's world pose at the last seed frame
+  convmotion::RootState root;
 };
 
 bool is_directory(const std::string& path) {
@@ -58,26 +60,45 @@ std::vector<float> subsample(const convmotion::PoseTable& t, int every) {
 }
 
 // A pose file as raw poses: read as it is, or (--input-format positions) joint positions in
-// millimetres solved back into the model's raw poses.
-convmotion::PoseTable read_input(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
-  if (o.input_format != "positions") return convmotion::read_pose_csv(path, cfg.raw_dim);
+// millimetres solved back into the model's raw poses, its rows frame_ms / every apart.
+struct Input {
+  convmotion::PoseTable table;
+  // Positions in: the root's world pose at each row, so that a forecast's positions continue
+  // in the input's own world frame (a Human3.6M raw pose holds only the root's motion).
+  std::vector<convmotion::RootState> roots;
+};
+
+Input read_input(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
+  if (o.input_format != "positions") return {convmotion::read_pose_csv(path, cfg.raw_dim), {}};
   const convmotion::Skeleton& sk = convmotion::skeleton_for_dataset(cfg.dataset);
-  convmotion::PoseTable t = convmotion::read_pose_csv(path, 3 * sk.joints);
+  Input in{convmotion::read_pose_csv(path, 3 * sk.joints), {}};
+  convmotion::PoseTable& t = in.table;
   std::vector<float> raw(static_cast<size_t>(t.rows) * sk.raw_dim);
-  try {
-    convmotion::raw_from_positions(sk, t.values.data(), t.rows, raw.data());
-  } catch (const convmotion::Error& e) {
-    throw convmotion::Error(path + ": " + e.what());
+  convmotion::PositionsInState state;
+  for (int r = 0; r < t.rows; ++r) {
+    try {
+      convmotion::raw_from_positions(sk, t.values.data() + static_cast<size_t>(r) * t.cols, 1,
+                                     static_cast<double>(cfg.frame_ms) / o.every,
+                                     raw.data() + static_cast<size_t>(r) * sk.raw_dim, nullptr, &state);
+    } catch (const convmotion::Error& e) {
+      // The solver counts frames within its call: name the file's line instead.
+      const std::string what = e.what();
+      const size_t colon = what.find(": frame 0");
+      throw convmotion::Error(path + ":" + std::to_string(t.line[static_cast<size_t>(r)]) + ": " +
+                              (colon == std::string::npos ? what : what.substr(colon + 11)));
+    }
+    in.roots.push_back(state.root);
   }
   t.values = std::move(raw);
   t.cols = sk.raw_dim;
-  return t;
+  return in;
 }
 
 // The seed of one input: every `every`-th row from the first, then seed_length frames
 // from --start (default: the last ones); with --continuation the frames after it too.
 Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
-  const convmotion::PoseTable t = read_input(path, cfg, o);
+  const Input in = read_input(path, cfg, o);
+  const convmotion::PoseTable& t = in.table;
   const std::vector<float> frames = subsample(t, o.every);
   const int kept = static_cast<int>(frames.size() / cfg.raw_dim);
   const std::string after = o.every > 1 ? " after --every " + std::to_string(o.every) : std::string();
@@ -94,6 +115,10 @@ Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, c
   const auto at = [&](int frame) { return frames.begin() + static_cast<ptrdiff_t>(frame) * cfg.raw_dim; };
   Sequence s;
   s.seed.assign(at(first), at(first + cfg.seed_length));
+  if (!in.roots.empty()) {
+    s.has_root = true;
+    s.root = in.roots[static_cast<size_t>(first + cfg.seed_length - 1) * o.every];
+  }
   if (o.continuation) {
     const int end = std::min(kept, first + cfg.seed_length + o.horizon);
     if (end == first + cfg.seed_length)
@@ -186,8 +211,7 @@ void run_predict(const PredictOptions& o) {
     seeds.insert(seeds.end(), sequences.back().seed.begin(), sequences.back().seed.end());
   }
   if (!o.truth.empty()) {
-    const convmotion::PoseTable t = read_input(o.truth, cfg, o);
-    sequences[0].truth = subsample(t, o.every);
+    sequences[0].truth = subsample(read_input(o.truth, cfg, o).table, o.every);
   }
 
   // The forecasts are held in memory until every one is known to be finite.
@@ -210,8 +234,15 @@ void run_predict(const PredictOptions& o) {
                                 ", value " + std::to_string(i % cfg.raw_dim + 1) +
                                 " is not finite; nothing was written");
     if (skeleton) {
-      const std::vector<float> xyz = convmotion::forecast_positions(
-          *skeleton, seeds.data() + b * cfg.seed_length * cfg.raw_dim, cfg.seed_length, f, o.horizon, cfg.frame_ms);
+      std::vector<float> xyz;
+      if (sequences[b].has_root) {  // continue from where the input put the root
+        xyz.resize(static_cast<size_t>(o.horizon) * 3 * skeleton->joints);
+        convmotion::RootState root = sequences[b].root;
+        convmotion::world_positions(*skeleton, f, o.horizon, cfg.frame_ms, xyz.data(), &root);
+      } else {
+        xyz = convmotion::forecast_positions(*skeleton, seeds.data() + b * cfg.seed_length * cfg.raw_dim,
+                                             cfg.seed_length, f, o.horizon, cfg.frame_ms);
+      }
       files.emplace_back(outputs[b], convmotion::positions_csv_header(*skeleton) + "\n" +
                                          convmotion::format_pose_csv(xyz.data(), o.horizon, 3 * skeleton->joints));
     } else {

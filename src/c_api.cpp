@@ -28,6 +28,16 @@ struct convmotion_stream {
   explicit convmotion_stream(convmotion::StreamingForecaster s) : stream(std::move(s)) {}
 };
 
+struct convmotion_positions_solver {
+  const convmotion::Skeleton* skeleton = nullptr;
+  int frame_ms = 0;  // the model's, for forecast positions
+  convmotion::PositionsInState state;
+};
+
+struct convmotion_pose_file {
+  convmotion::PoseFile file;
+};
+
 namespace {
 
 thread_local std::string last_error;
@@ -445,6 +455,122 @@ int convmotion_forecast_positions(const convmotion_model* model, const float* se
     std::copy(xyz.begin(), xyz.end(), out);
     return CONVMOTION_OK;
   });
+}
+
+int convmotion_positions_solver_create(const convmotion_model* model, convmotion_positions_solver** solver) {
+  constexpr const char* fn = "convmotion_positions_solver_create";
+  if (solver == nullptr) return null_argument(fn, "solver");
+  *solver = nullptr;
+  const convmotion::Skeleton* s = skeleton_of(model, fn);
+  if (s == nullptr) return model == nullptr ? CONVMOTION_ERROR_ARGUMENT : CONVMOTION_ERROR_FAILED;
+  return guarded(fn, [&] {
+    auto made = std::make_unique<convmotion_positions_solver>();
+    made->skeleton = s;
+    made->frame_ms = model->model->config().frame_ms;
+    made->state.previous = model->model->mean_pose();
+    *solver = made.release();
+    return CONVMOTION_OK;
+  });
+}
+
+void convmotion_positions_solver_free(convmotion_positions_solver* solver) { delete solver; }
+
+int convmotion_positions_solver_solve(convmotion_positions_solver* solver, const float* xyz, size_t xyz_len,
+                                      int frames, double frame_ms, float* raw, size_t raw_len, float* fit,
+                                      size_t fit_len) {
+  constexpr const char* fn = "convmotion_positions_solver_solve";
+  if (solver == nullptr) return null_argument(fn, "solver");
+  if (xyz == nullptr) return null_argument(fn, "xyz");
+  if (raw == nullptr) return null_argument(fn, "raw");
+  if (frames < 1) return fail(CONVMOTION_ERROR_ARGUMENT, fn, "frames must be >= 1, got " + std::to_string(frames));
+  if (!(frame_ms > 0))
+    return fail(CONVMOTION_ERROR_ARGUMENT, fn, "frame_ms must be > 0, got " + std::to_string(frame_ms));
+  const convmotion::Skeleton& s = *solver->skeleton;
+  const size_t n = static_cast<size_t>(frames);
+  if (xyz_len != n * 3 * s.joints)
+    return wrong_length(fn, "xyz", xyz_len, n * 3 * s.joints,
+                        "frames " + std::to_string(frames) + " x joints " + std::to_string(s.joints) + " x 3");
+  if (raw_len != n * s.raw_dim)
+    return wrong_length(fn, "raw", raw_len, n * s.raw_dim,
+                        "frames " + std::to_string(frames) + " x raw_dim " + std::to_string(s.raw_dim));
+  if (fit != nullptr && fit_len != n)
+    return wrong_length(fn, "fit", fit_len, n, "frames " + std::to_string(frames));
+  return guarded(fn, [&] {
+    convmotion::raw_from_positions(s, xyz, frames, frame_ms, raw, fit, &solver->state);
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_positions_solver_forecast_positions(const convmotion_positions_solver* solver, const float* forecast,
+                                                   size_t forecast_len, int horizon, float* out, size_t out_len) {
+  constexpr const char* fn = "convmotion_positions_solver_forecast_positions";
+  if (solver == nullptr) return null_argument(fn, "solver");
+  if (forecast == nullptr) return null_argument(fn, "forecast");
+  if (out == nullptr) return null_argument(fn, "out");
+  if (check_horizon(fn, horizon) != CONVMOTION_OK) return CONVMOTION_ERROR_ARGUMENT;
+  const convmotion::Skeleton& s = *solver->skeleton;
+  const size_t h = static_cast<size_t>(horizon);
+  if (forecast_len != h * s.raw_dim)
+    return wrong_length(fn, "forecast", forecast_len, h * s.raw_dim,
+                        "horizon " + std::to_string(horizon) + " x raw_dim " + std::to_string(s.raw_dim));
+  if (out_len != h * 3 * s.joints)
+    return wrong_length(fn, "out", out_len, h * 3 * s.joints,
+                        "horizon " + std::to_string(horizon) + " x joints " + std::to_string(s.joints) + " x 3");
+  if (solver->state.frames == 0)
+    return fail(CONVMOTION_ERROR_NOT_READY, fn, "no frame was solved yet: the root's place is unknown");
+  return guarded(fn, [&] {
+    convmotion::RootState root = solver->state.root;
+    convmotion::world_positions(s, forecast, horizon, solver->frame_ms, out, &root);
+    return CONVMOTION_OK;
+  });
+}
+
+int convmotion_pose_file_read(const char* path, int width, int every, convmotion_pose_file** file) {
+  constexpr const char* fn = "convmotion_pose_file_read";
+  if (file == nullptr) return null_argument(fn, "file");
+  *file = nullptr;
+  if (path == nullptr) return null_argument(fn, "path");
+  return guarded(fn, [&] {
+    auto made = std::make_unique<convmotion_pose_file>();
+    made->file = convmotion::read_pose_file(path, width, every);
+    *file = made.release();
+    return CONVMOTION_OK;
+  });
+}
+
+void convmotion_pose_file_free(convmotion_pose_file* file) { delete file; }
+
+int convmotion_pose_file_frames(const convmotion_pose_file* file) {
+  return file == nullptr ? null_argument("convmotion_pose_file_frames", "file"), -1 : file->file.frames;
+}
+
+int convmotion_pose_file_width(const convmotion_pose_file* file) {
+  return file == nullptr ? null_argument("convmotion_pose_file_width", "file"), -1 : file->file.width;
+}
+
+const float* convmotion_pose_file_values(const convmotion_pose_file* file) {
+  if (file == nullptr) return null_argument("convmotion_pose_file_values", "file"), nullptr;
+  return file->file.values.data();
+}
+
+int convmotion_pose_file_line(const convmotion_pose_file* file, int index) {
+  constexpr const char* fn = "convmotion_pose_file_line";
+  if (file == nullptr) return null_argument(fn, "file"), -1;
+  if (index < 0 || index >= file->file.frames)
+    return fail(CONVMOTION_ERROR_ARGUMENT, fn,
+                "index " + std::to_string(index) + " is out of range, the file has " +
+                    std::to_string(file->file.frames) + " frames"),
+           -1;
+  return file->file.lines[static_cast<size_t>(index)];
+}
+
+const char* convmotion_data_dir(void) {
+  thread_local std::string dir;
+  const int status = guarded("convmotion_data_dir", [&] {
+    dir = convmotion::data_dir();
+    return CONVMOTION_OK;
+  });
+  return status == CONVMOTION_OK ? dir.c_str() : nullptr;
 }
 
 }  // extern "C"

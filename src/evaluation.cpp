@@ -13,6 +13,7 @@
 #include <sstream>
 #include <utility>
 
+#include "convmotion/kinematics.hpp"
 #include "csv.hpp"
 #include "joint_error.hpp"
 #include "model_impl.hpp"
@@ -353,6 +354,14 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
     rep.metric_descriptions.push_back(m->description());
   }
   rep.predictors = {"model", "zero_velocity"};
+  const Skeleton* skeleton = nullptr;
+  if (o.from_positions) {
+    rep.predictors.push_back("from_positions");
+    skeleton = &skeleton_for_dataset(protocol_name(o.protocol));
+    if (skeleton->raw_dim != raw_dim)
+      throw Error(model_path + ": raw_dim " + std::to_string(raw_dim) + " is not the " + skeleton->name +
+                  " skeleton's " + std::to_string(skeleton->raw_dim) + ": no positions to solve");
+  }
 
   // Load (and check) every file before any forecast, so a bad file fails fast.
   struct Loaded {
@@ -406,6 +415,9 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
                L = static_cast<size_t>(window_len);
   convmotion::Forecaster forecaster(model, W, o.threads);
   std::vector<float> seeds(W * S * R), forecast(W * H * R);
+  // from_positions: the seeds as positions, solved back, and their forecasts.
+  std::vector<float> xyz(skeleton ? S * 3 * skeleton->joints : 0), solved(skeleton ? W * S * R : 0),
+      forecast_solved(skeleton ? W * H * R : 0);
   std::vector<double> gt(W * L * R), pred(H * R), zero(H * R);
   const std::vector<double> mean(norm.mean.begin(), norm.mean.end()), stdv(norm.std.begin(), norm.std.end());
   std::vector<char> used(R, 0);
@@ -444,10 +456,21 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
       }
     }
     forecaster.forecast(seeds.data(), W, horizon, forecast.data());
-    for (size_t i = 0; i < forecast.size(); ++i)
-      if (!std::isfinite(forecast[i]))
-        throw Error(model_path + ": the forecast diverged on " + ar.action + " (window " +
-                    std::to_string(i / (H * R) + 1) + " has a value that is not finite)");
+    if (skeleton) {
+      for (size_t w = 0; w < static_cast<size_t>(W); ++w) {
+        world_positions(*skeleton, seeds.data() + w * S * R, seed_len, cfg.frame_ms, xyz.data());
+        PositionsInState solver;  // a tracker's first frame: nothing known before it
+        solver.previous = model->mean_pose();
+        raw_from_positions(*skeleton, xyz.data(), seed_len, cfg.frame_ms, solved.data() + w * S * R, nullptr,
+                           &solver);
+      }
+      forecaster.forecast(solved.data(), W, horizon, forecast_solved.data());
+    }
+    for (const std::vector<float>* f : {&forecast, &forecast_solved})
+      for (size_t i = 0; i < f->size(); ++i)
+        if (!std::isfinite((*f)[i]))
+          throw Error(model_path + ": the forecast diverged on " + ar.action + " (window " +
+                      std::to_string(i / (H * R) + 1) + " has a value that is not finite)");
 
     ar.errors.assign(metrics.size(), std::vector<ErrorTable>(rep.predictors.size()));
     for (auto& per_metric : ar.errors)
@@ -464,6 +487,11 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
         metrics[m]->set_ground_truth(g);
         metrics[m]->errors(pred.data(), ar.errors[m][0].values.data() + w * H);
         metrics[m]->errors(zero.data(), ar.errors[m][1].values.data() + w * H);
+        if (skeleton) {
+          std::copy_n(forecast_solved.data() + w * H * R, H * R, pred.begin());
+          metrics[m]->errors(pred.data(), ar.errors[m][2].values.data() + w * H);
+          std::copy_n(forecast.data() + w * H * R, H * R, pred.begin());
+        }
       }
     }
   }
@@ -519,7 +547,9 @@ namespace {
 
 double ci95(const ErrorTable& t, int frame) { return 1.96 * t.sd(frame) / std::sqrt(static_cast<double>(t.windows)); }
 
-std::string predictor_label(const std::string& p) { return p == "zero_velocity" ? "zero-velocity" : p; }
+std::string predictor_label(const std::string& p) {
+  return p == "zero_velocity" ? "zero-velocity" : p == "from_positions" ? "from positions" : p;
+}
 
 std::string cell(double mean, double half, bool with_ci) {
   char buf[64];

@@ -110,6 +110,10 @@ struct Options {
   std::string data_dir;
   int windows = 8;  // at most kMaxEvalWindows
   int threads = 0;  // Forecaster threads; 0 = one per hardware thread
+  // Also forecast from what a tracker would give: each seed turned into world-frame joint
+  // positions and solved back (raw_from_positions, from the model's mean pose), reported as
+  // the predictor "from_positions" against the same ground truth.
+  bool from_positions = false;
 };
 
 // Per-window, per-frame errors of one predictor under one metric: windows x horizon.
@@ -140,7 +144,7 @@ struct Report {
   std::vector<int> report_frames;    // 0-based indices into the horizon
   std::vector<std::string> metrics;  // names, in Metric order
   std::vector<std::string> metric_descriptions;
-  std::vector<std::string> predictors;  // "model", "zero_velocity"
+  std::vector<std::string> predictors;  // "model", "zero_velocity"[, "from_positions"]
   std::vector<ActionResult> actions;    // in protocol order, absent ones included
 };
 

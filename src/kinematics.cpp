@@ -375,39 +375,86 @@ void rotation_to_expmap(const Mat3& m, const float* near, float* out) {
   for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(angle * k(c));
 }
 
-bool zero_offset(const Skeleton& sk, int j) {
+// Whether the bones `bones` (directions from rest()) all lie along one line (or there is one).
+template <class Rest>
+bool single_direction(const std::vector<int>& bones, const Rest& rest) {
+  const Vec3 first = rest(bones.front()).normalized();
+  for (int b : bones)
+    if (first.cross(rest(b).normalized()).norm() > 1e-6) return false;
+  return true;
+}
+
+// The rotation g minimizing sum |g rest(b) - observed(b)|^2 over `bones` (Kabsch); when they
+// all lie along one line, the swing of the longest, which leaves the twist about it alone.
+template <class Rest, class Observed>
+Mat3 best_rotation(const std::vector<int>& bones, const Rest& rest, const Observed& observed) {
+  Mat3 h = Mat3::Zero();
+  Vec3 longest_a = Vec3::Zero(), longest_b = Vec3::Zero();
+  for (int b : bones) {
+    const Vec3 a = rest(b), d = observed(b);
+    h += a * d.transpose();
+    if (a.norm() > longest_a.norm()) longest_a = a, longest_b = d;
+  }
+  if (single_direction(bones, rest)) return swing(longest_a, longest_b);
+  Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 d = Mat3::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
+  return svd.matrixV() * d * svd.matrixU().transpose();
+}
+
+// A bone under a millimetre shows no direction a tracker could measure: Human3.6M's
+// Hips -> Spine is 0.1 mm, so its direction would decide the hips' turn about the hip line
+// from noise. Such a joint is treated as sitting on its parent.
+bool negligible_bone(const Skeleton& sk, int j) {
   const float* o = sk.offset.data() + 3 * j;
-  return o[0] == 0.f && o[1] == 0.f && o[2] == 0.f;
+  return std::sqrt(double(o[0]) * o[0] + double(o[1]) * o[1] + double(o[2]) * o[2]) * sk.offset_mm < 1.0;
 }
 
 }  // namespace
 
-void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, float* raw, float* fit) {
+void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, double frame_ms, float* raw,
+                        float* fit, PositionsInState* state) {
   check_skeleton(sk, "raw_from_positions");
-  if (sk.root_encoding != RootEncoding::kAbsolute)
-    throw Error("raw_from_positions: skeleton '" + sk.name +
-                "' stores its root as per-frame deltas; only an absolute root (cmu) is supported");
   if (frames < 0) throw Error("raw_from_positions: frames must be >= 0, got " + std::to_string(frames));
+  if (!(frame_ms > 0) || !std::isfinite(frame_ms)) {
+    char got[32];
+    std::snprintf(got, sizeof got, "%g", frame_ms);
+    throw Error(std::string("raw_from_positions: frame_ms must be finite and > 0, got ") + got);
+  }
   if (frames == 0) return;
   if (!xyz_mm || !raw) throw Error("raw_from_positions: xyz_mm and raw must not be null");
   const int n = sk.joints;
   const size_t dim = static_cast<size_t>(sk.raw_dim);
-  // Evidence for a joint's rotation: its bones to children with a length, and through a child
-  // of zero length (which sits on the joint, so shows nothing itself) that child's bones, as if
-  // it did not turn: the minimal choice, and the one that makes a rigid group (the CMU pelvis,
-  // the thorax with its clavicles, the hand with its fingers) turn as one.
-  std::vector<std::vector<int>> evidence(static_cast<size_t>(n));
+  const bool delta = sk.root_encoding == RootEncoding::kDelta;
+  // world_positions advances a delta root by `steps` capture frames per frame.
+  const double steps = delta ? frame_ms / sk.root_delta_ms : 1.0;
+  // Work on a copy, so that a throw leaves the caller's state as it was.
+  PositionsInState st = state ? *state : PositionsInState{};
+  if (st.previous.size() != dim) st.previous.assign(dim, 0.f);
+  // Evidence for a joint's rotation: first its bones to children with a length (direct);
+  // then, through a child of no length (which sits on the joint, so shows nothing itself),
+  // that child's bones, as if it kept its previous local rotation (indirect): the choice that
+  // makes a rigid group (the CMU pelvis, the thorax with its clavicles, the hand with its
+  // fingers) turn as one, and keeps how a turn is shared between the two (Human3.6M's hips
+  // and spine) as it was. Indirect evidence only settles what the direct cannot (the twist
+  // about a single bone, or everything when there is no direct bone), so that every direct
+  // bone is met exactly and a zero-length child that does turn (Human3.6M's thumbs) is
+  // solved from its own bones afterwards.
+  std::vector<std::vector<int>> direct(static_cast<size_t>(n)), indirect(static_cast<size_t>(n));
   for (int j = n - 1; j > 0; --j) {
     const int q = sk.parents[j];
-    if (!zero_offset(sk, j)) {
-      evidence[q].push_back(j);
+    if (!negligible_bone(sk, j)) {
+      direct[q].push_back(j);
     } else {
-      evidence[q].insert(evidence[q].end(), evidence[j].begin(), evidence[j].end());
+      for (const std::vector<int>* from : {&direct[j], &indirect[j]})
+        indirect[q].insert(indirect[q].end(), from->begin(), from->end());
     }
   }
-  std::vector<float> prev(dim, 0.f);
   std::array<double, 9 * kMaxJoints> global;
   std::vector<double> local(3 * static_cast<size_t>(n));
+  std::array<double, 9 * kMaxJoints> fk_rot;
+  std::array<double, 3 * kMaxJoints> fk_pos;
+  std::array<float, 3 * kMaxJoints> back;
   for (int f = 0; f < frames; ++f) {
     const float* P = xyz_mm + static_cast<size_t>(f) * 3 * n;
     float* out = raw + static_cast<size_t>(f) * dim;
@@ -415,17 +462,19 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, flo
       if (!std::isfinite(P[i]))
         throw Error("raw_from_positions: frame " + std::to_string(f) + ", joint " + std::to_string(i / 3) + " (" +
                     sk.joint_names[static_cast<size_t>(i / 3)] + "): value " + std::to_string(P[i]) + " is not finite");
-    for (int c = 0; c < 3; ++c) out[c] = static_cast<float>((P[c] - sk.offset[c] * sk.offset_mm) / sk.root_mm);
+    // The root's translation (mm): where the root joint is, less its own offset.
+    double root_mm[3];
+    for (int c = 0; c < 3; ++c) root_mm[c] = P[c] - sk.offset[c] * sk.offset_mm;
     // Positions in offset units relative to the root as forward_kinematics places it.
     for (int j = 0; j < n; ++j)
-      for (int c = 0; c < 3; ++c) local[3 * j + c] = (P[3 * j + c] - out[c] * sk.root_mm) / sk.offset_mm;
+      for (int c = 0; c < 3; ++c) local[3 * j + c] = (P[3 * j + c] - root_mm[c]) / sk.offset_mm;
     auto observed = [&](int j) {
       const int q = sk.parents[j];
       return Vec3(local[3 * j] - local[3 * q], local[3 * j + 1] - local[3 * q + 1],
                   local[3 * j + 2] - local[3 * q + 2]);
     };
     for (int j = 1; j < n; ++j) {
-      if (zero_offset(sk, j)) continue;
+      if (negligible_bone(sk, j)) continue;
       const double want = Vec3(sk.offset[3 * j], sk.offset[3 * j + 1], sk.offset[3 * j + 2]).norm();
       const double got = observed(j).norm();
       if (!(got >= 0.5 * want && got <= 2 * want))
@@ -434,49 +483,74 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, flo
                     " mm long, the skeleton's is " + std::to_string(want * sk.offset_mm) +
                     " mm: no rotation reaches these positions");
     }
+    // A delta root's "parent" is the previous frame's root, and its local rotation the
+    // relative one; the first frame ever has none, so it is solved absolutely and then
+    // becomes its own reference.
+    const bool relative_root = delta && st.frames > 0;
     for (int q = 0; q < n; ++q) {
       const int p = sk.parents[q];
-      const Mat3 parent = p < 0 ? Mat3::Identity() : column_form(global.data() + 9 * p);
+      const Mat3 parent = p >= 0         ? column_form(global.data() + 9 * p)
+                          : relative_root ? column_form(st.root.rotation)
+                                          : Mat3::Identity();
       // The reference: the previous frame's local rotation on the current parent (carries the
       // twist that positions cannot show, and the rotation of a joint with no evidence).
       double prev_local[9];
-      expmap_to_rotation(prev.data() + 3 + 3 * q, prev_local);
+      expmap_to_rotation(st.previous.data() + 3 + 3 * q, prev_local);
       const Mat3 reference = parent * column_form(prev_local);
-      Mat3 m = reference;
-      const std::vector<int>& ev = evidence[q];
-      if (!ev.empty()) {
-        // Kabsch: the rotation g minimizing sum |g (reference o) - d|^2 over the evidence.
-        Mat3 h = Mat3::Zero();
-        Vec3 longest_a = Vec3::Zero(), longest_b = Vec3::Zero();
-        for (int g : ev) {
-          // A bone through zero-length children is rotated by this joint as it stands (they
-          // are taken not to turn), and observed from its own parent.
-          const Vec3 a = reference * Vec3(sk.offset[3 * g], sk.offset[3 * g + 1], sk.offset[3 * g + 2]);
-          const Vec3 b = observed(g);
-          h += a * b.transpose();
-          if (a.norm() > longest_a.norm()) longest_a = a, longest_b = b;
+      // Bone g as this joint, turned as the reference, holds it; through negligible joints
+      // between (indirect evidence), each turned by its own previous local rotation.
+      const auto rest = [&](int g) {
+        Mat3 chain = Mat3::Identity();
+        for (int z = sk.parents[g]; z != q; z = sk.parents[z]) {
+          double l[9];
+          expmap_to_rotation(st.previous.data() + 3 + 3 * z, l);
+          chain = column_form(l) * chain;
         }
-        Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-        const Vec3 sv = svd.singularValues();
-        Mat3 g;
-        if (sv(1) <= 1e-9 * sv(0)) {
-          g = swing(longest_a, longest_b);  // one direction (or all collinear): its swing only
-        } else {
-          Mat3 d = Mat3::Identity();
-          d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
-          g = svd.matrixV() * d * svd.matrixU().transpose();
+        return Vec3(reference * chain * Vec3(sk.offset[3 * g], sk.offset[3 * g + 1], sk.offset[3 * g + 2]));
+      };
+      const std::vector<int>& ev = direct[q].empty() ? indirect[q] : direct[q];
+      Mat3 g = Mat3::Identity();
+      if (!ev.empty()) g = best_rotation(ev, rest, observed);
+      if (!direct[q].empty() && !indirect[q].empty() && single_direction(direct[q], rest)) {
+        // One direct direction: it fixes all but the twist about it; the indirect bones pick that.
+        const Vec3 axis = observed(ev.front()).normalized();
+        double sin_sum = 0, cos_sum = 0;
+        for (int k : indirect[q]) {
+          Vec3 a = g * rest(k), b = observed(k);
+          a -= a.dot(axis) * axis, b -= b.dot(axis) * axis;
+          sin_sum += axis.dot(a.cross(b)), cos_sum += a.dot(b);
         }
-        m = g * reference;
+        if (std::abs(sin_sum) + std::abs(cos_sum) > 1e-12)
+          g = Eigen::AngleAxisd(std::atan2(sin_sum, cos_sum), axis).toRotationMatrix() * g;
       }
+      const Mat3 m = g * reference;
       // Back to row form, and the local rotation r_q = R_q R_p^T (column: m_l = parent^T m).
       for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 3; ++k) global[9 * q + 3 * k + i] = m(i, k);
-      rotation_to_expmap((parent.transpose() * m).transpose(), prev.data() + 3 + 3 * q, out + 3 + 3 * q);
+      rotation_to_expmap((parent.transpose() * m).transpose(), st.previous.data() + 3 + 3 * q, out + 3 + 3 * q);
     }
-    std::copy(out, out + dim, prev.begin());
+    if (!delta) {
+      for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(root_mm[c] / sk.root_mm);
+    } else {
+      if (st.frames == 0) {  // its own reference: no displacement, no rotation
+        std::copy(global.data(), global.data() + 9, st.root.rotation);
+        std::copy(root_mm, root_mm + 3, st.root.translation);
+        std::fill(out + 3, out + 6, 0.f);
+      }
+      // world_positions: T = T_prev + steps root_mm (v R_prev), so v = (T - T_prev) R_prev^T / ...
+      const double* R = st.root.rotation;
+      const double d[3] = {root_mm[0] - st.root.translation[0], root_mm[1] - st.root.translation[1],
+                           root_mm[2] - st.root.translation[2]};
+      for (int c = 0; c < 3; ++c)
+        out[c] = static_cast<float>((d[0] * R[3 * c] + d[1] * R[3 * c + 1] + d[2] * R[3 * c + 2]) /
+                                    (steps * sk.root_mm));
+    }
     if (fit) {
-      std::vector<float> back(static_cast<size_t>(3 * n));
-      world_positions(sk, out, 1, 40, back.data());
+      // The solved pose placed as world_positions places it: this frame's root rotation
+      // (global[0:9]) at its translation.
+      const double zero[3] = {0, 0, 0};
+      fk_core(sk, out, global.data(), zero, fk_pos.data(), fk_rot.data());
+      for (int j = 0; j < 3 * n; ++j) back[j] = static_cast<float>(fk_pos[j] * sk.offset_mm + root_mm[j % 3]);
       double worst = 0;
       for (int j = 0; j < 3 * n; j += 3) {
         const double dx = back[j] - P[j], dy = back[j + 1] - P[j + 1], dz = back[j + 2] - P[j + 2];
@@ -484,7 +558,14 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, flo
       }
       fit[f] = static_cast<float>(worst);
     }
+    if (delta) {
+      std::copy(global.data(), global.data() + 9, st.root.rotation);
+      std::copy(root_mm, root_mm + 3, st.root.translation);
+    }
+    std::copy(out, out + dim, st.previous.begin());
+    ++st.frames;
   }
+  if (state) *state = std::move(st);
 }
 
 }  // namespace convmotion

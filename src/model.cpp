@@ -430,6 +430,8 @@ int64_t Model::multiply_adds(int horizon) const {
   return encoder_macs(m.long_encoder) + horizon * (encoder_macs(m.short_encoder) + decoder);
 }
 
+const std::vector<float>& Model::mean_pose() const { return impl_->norm.mean; }
+
 void Model::normalized_extent(const float* raw, int frames, float* extent) const {
   if (frames < 0) throw Error("normalized_extent: frames must be >= 0, got " + std::to_string(frames));
   if (frames > 0 && (!raw || !extent)) throw Error("normalized_extent: raw and extent must not be null");

@@ -228,7 +228,7 @@ TEST(PositionsIn, RoundTripOfRealAndRandomPosesWithin1e3Millimetres) {
   const int frames = static_cast<int>(raw.size() / 117);
   std::vector<float> xyz(static_cast<size_t>(frames) * 114), back(xyz.size()), solved(raw.size()), fit(frames);
   world_positions(sk, raw.data(), frames, 40, xyz.data());
-  raw_from_positions(sk, xyz.data(), frames, solved.data(), fit.data());
+  raw_from_positions(sk, xyz.data(), frames, 40, solved.data(), fit.data());
   world_positions(sk, solved.data(), frames, 40, back.data());
   double worst = 0;
   for (size_t i = 0; i < xyz.size(); ++i) worst = std::max(worst, static_cast<double>(std::abs(xyz[i] - back[i])));
@@ -244,7 +244,7 @@ TEST(PositionsIn, SolvedRotationsAreContinuousOverTime) {
   const PoseFile walk = read_pose_file(kRepo + "/data/samples/walking_1.txt", 117, 2);
   std::vector<float> xyz(static_cast<size_t>(walk.frames) * 114), solved(walk.values.size());
   world_positions(sk, walk.values.data(), walk.frames, 40, xyz.data());
-  raw_from_positions(sk, xyz.data(), walk.frames, solved.data());
+  raw_from_positions(sk, xyz.data(), walk.frames, 40, solved.data());
   double worst = 0, data = 0;
   int at = 0;
   for (int f = 1; f < walk.frames; ++f)
@@ -268,22 +268,96 @@ TEST(PositionsIn, UnreachableAndNonFinitePositionsAreNamedErrors) {
   std::vector<float> stretched = xyz;
   stretched[3 * knee + 1] -= 2000.f;
   EXPECT_NE(error_of([&] {
-              raw_from_positions(sk, stretched.data(), 1, raw.data());
+              raw_from_positions(sk, stretched.data(), 1, 40, raw.data());
             }).find("frame 0: bone lfemur -> ltibia is "),
             std::string::npos);
   std::vector<float> nan = xyz;
   nan[3 * knee] = std::nanf("");
-  EXPECT_NE(error_of([&] { raw_from_positions(sk, nan.data(), 1, raw.data()); }).find("joint 3 (ltibia)"),
+  EXPECT_NE(error_of([&] { raw_from_positions(sk, nan.data(), 1, 40, raw.data()); }).find("joint 3 (ltibia)"),
             std::string::npos);
-  EXPECT_NE(error_of([&] {
-              raw_from_positions(skeleton(SkeletonKind::kH36m), xyz.data(), 1, raw.data());
-            }).find("per-frame deltas"),
-            std::string::npos);
+  EXPECT_EQ(error_of([&] { raw_from_positions(sk, xyz.data(), 1, 0.0, raw.data()); }),
+            "raw_from_positions: frame_ms must be finite and > 0, got 0");
+  // A failed call leaves the caller's state as it was.
+  PositionsInState state;
+  raw_from_positions(sk, xyz.data(), 1, 40, raw.data(), nullptr, &state);
+  error_of([&] { raw_from_positions(sk, nan.data(), 1, 40, raw.data(), nullptr, &state); });
+  EXPECT_EQ(state.frames, 1);
   // A collapsed bone (zero length) is unreachable too, not a division by zero.
   std::vector<float> collapsed = xyz;
   for (int c = 0; c < 3; ++c) collapsed[3 * knee + c] = collapsed[3 * sk.parents[knee] + c];
-  EXPECT_NE(error_of([&] { raw_from_positions(sk, collapsed.data(), 1, raw.data()); }).find("is 0.000000 mm long"),
+  EXPECT_NE(error_of([&] { raw_from_positions(sk, collapsed.data(), 1, 40, raw.data()); }).find("is 0.000000 mm long"),
             std::string::npos);
+}
+
+// Human3.6M stores the root as per-frame motion (a displacement in the previous root frame
+// and a relative rotation). Solving positions back recovers that motion: random poses with
+// random root motion, placed in the world by world_positions from the identity, come back
+// within 1e-3 mm (the thumbs, which sit on the hands and turn on their own, included), and
+// the solved raw poses equal the originals in their root channels.
+TEST(PositionsIn, DeltaRootRoundTripsThroughWorldPositions) {
+  const Skeleton& sk = skeleton(SkeletonKind::kH36m);
+  const int dim = sk.raw_dim, frames = 30;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> raw(static_cast<size_t>(frames) * dim);
+  for (int f = 0; f < frames; ++f)
+    for (int k = 0; k < dim; ++k) raw[f * dim + k] = k < 3 ? 20 * u(rng) : k < 6 ? 0.1f * u(rng) : u(rng);
+  // The spine sits 0.1 mm above the hips: how a turn is shared between the two is not
+  // observable, and the solve keeps the share it started from (here: the spine's own zero).
+  const int spine = joint_index(sk, "Spine");
+  for (int f = 0; f < frames; ++f) std::fill_n(raw.begin() + f * dim + 3 + 3 * spine, 3, 0.f);
+  std::vector<float> xyz(static_cast<size_t>(frames) * 3 * sk.joints), back(xyz.size()), solved(raw.size()),
+      fit(frames);
+  world_positions(sk, raw.data(), frames, 40, xyz.data());
+  // The world_positions above started at the identity: say so, and frame 0's motion is seen.
+  PositionsInState state;
+  state.frames = 1;
+  raw_from_positions(sk, xyz.data(), frames, 40, solved.data(), fit.data(), &state);
+  world_positions(sk, solved.data(), frames, 40, back.data());
+  double worst = 0, root = 0;
+  for (size_t i = 0; i < xyz.size(); ++i) worst = std::max(worst, static_cast<double>(std::abs(xyz[i] - back[i])));
+  for (int f = 0; f < frames; ++f)
+    for (int k = 0; k < 6; ++k) root = std::max(root, static_cast<double>(std::abs(raw[f * dim + k] - solved[f * dim + k])));
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_LT(root, 2e-3);  // float positions a few metres from the origin
+  for (int f = 0; f < frames; ++f) EXPECT_LT(fit[f], 1e-3) << f;
+  EXPECT_EQ(state.frames, frames + 1);
+}
+
+// A tracker's frames solved one call at a time give what one call over all of them gives,
+// and the first frame ever is its own reference: no motion, the root where it stands.
+TEST(PositionsIn, FrameByFrameEqualsOneCallAndTheFirstFrameHasNoMotion) {
+  const Skeleton& sk = skeleton(SkeletonKind::kH36m);
+  const int dim = sk.raw_dim, frames = 12;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> raw(static_cast<size_t>(frames) * dim);
+  for (int f = 0; f < frames; ++f)
+    for (int k = 0; k < dim; ++k) raw[f * dim + k] = k < 3 ? 20 * u(rng) : k < 6 ? 0.1f * u(rng) : u(rng);
+  const int spine = joint_index(sk, "Spine");  // as above: its share of a turn is not observable
+  for (int f = 0; f < frames; ++f) std::fill_n(raw.begin() + f * dim + 3 + 3 * spine, 3, 0.f);
+  RootState start;  // somewhere else in the world: turned 1.1 rad about y (row form) and moved
+  const double c = std::cos(1.1), sn = std::sin(1.1);
+  const double turned[9] = {c, 0, -sn, 0, 1, 0, sn, 0, c};
+  std::copy(turned, turned + 9, start.rotation);
+  start.translation[0] = 1500, start.translation[2] = -700;
+  std::vector<float> xyz(static_cast<size_t>(frames) * 3 * sk.joints), whole(raw.size()), one(raw.size());
+  RootState s = start;
+  world_positions(sk, raw.data(), frames, 40, xyz.data(), &s);
+  raw_from_positions(sk, xyz.data(), frames, 20.0, whole.data());
+  PositionsInState state;
+  for (int f = 0; f < frames; ++f)
+    raw_from_positions(sk, xyz.data() + f * 3 * sk.joints, 1, 20.0, one.data() + f * dim, nullptr, &state);
+  EXPECT_EQ(whole, one);
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(whole[k], 0.f) << k;
+  // world_positions at 40 ms moved the root by 2 v a frame (two 20 ms capture frames); solved
+  // as 20 ms apart, that movement is one capture frame's: 2 v.
+  for (int f = 1; f < frames; ++f)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(whole[f * dim + k], 2 * raw[f * dim + k], 1e-3) << f << " " << k;
+  // The state ends where the last frame's root is.
+  const int hips = 0;
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(state.root.translation[k], xyz[(frames - 1) * 3 * sk.joints + 3 * hips + k] - sk.offset[k], 1e-2);
 }
 
 }  // namespace

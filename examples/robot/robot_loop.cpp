@@ -38,17 +38,26 @@ int main(int argc, char** argv) {
     std::vector<float> raw(static_cast<size_t>(cfg.raw_dim)), future;
     std::cout << "time_ms,ahead_ms," << convmotion::positions_csv_header(sk) << "\n";
     int ticks = 0, resets = 0, diverged = 0;
+    // Carries the solver from frame to frame: the twists positions cannot show, and (for the
+    // Human3.6M model, whose raw poses hold the root's motion, not its place) the root's pose.
+    convmotion::PositionsInState solver;
+    double previous_ms = 0;
     for (int f = 0; f < tracked.frames; ++f) {
       const float* row = tracked.values.data() + static_cast<size_t>(f) * width;
-      // One frame at a time, as a loop would: positions -> the model's raw pose.
-      convmotion::raw_from_positions(sk, row + 1, 1, raw.data());
+      // One frame at a time, as a loop would: positions -> the model's raw pose, over the
+      // tracker's own interval since the previous frame.
+      const double interval_ms = f > 0 && row[0] > previous_ms ? row[0] - previous_ms : cfg.frame_ms;
+      previous_ms = row[0];
+      convmotion::raw_from_positions(sk, row + 1, 1, interval_ms, raw.data(), nullptr, &solver);
       const convmotion::StreamingForecaster::TimedPush pushed = stream.push(row[0], raw.data());
       resets += pushed.reset;
       if (!stream.ready() || pushed.frames == 0) continue;
       future = stream.forecast(horizon);
       if (model->first_diverged_frame(future.data(), horizon) >= 0) ++diverged;
-      const std::vector<float> xyz =
-          convmotion::forecast_positions(sk, nullptr, 0, future.data(), horizon, cfg.frame_ms);
+      // The forecast continues from the root where the tracker saw it last.
+      std::vector<float> xyz(static_cast<size_t>(horizon) * 3 * sk.joints);
+      convmotion::RootState root = solver.root;
+      convmotion::world_positions(sk, future.data(), horizon, cfg.frame_ms, xyz.data(), &root);
       for (int h = 0; h < horizon; ++h) {
         std::cout << row[0] << "," << (h + 1) * cfg.frame_ms;
         for (int k = 0; k < 3 * sk.joints; ++k) std::cout << "," << xyz[static_cast<size_t>(h) * 3 * sk.joints + k];

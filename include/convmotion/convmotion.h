@@ -171,6 +171,53 @@ CONVMOTION_API int convmotion_forecast_positions(const convmotion_model* model, 
                                                  int seed_frames, const float* forecast, size_t forecast_len,
                                                  int horizon, float* out, size_t out_len);
 
+/* ---- Joint positions in ----------------------------------------------------------------- */
+
+/* Solves world-frame joint positions (millimetres, the model's skeleton) into the model's raw
+ * poses, one call per tracker frame or many frames at once (convmotion::raw_from_positions,
+ * kinematics.hpp). The solver carries what positions cannot show (twists about a bone) from
+ * frame to frame, starting from the model's mean pose, and for the Human3.6M model (whose raw
+ * poses hold the root's motion, not its place) the root's world pose. */
+typedef struct convmotion_positions_solver convmotion_positions_solver;
+CONVMOTION_API int convmotion_positions_solver_create(const convmotion_model* model,
+                                                      convmotion_positions_solver** solver);
+CONVMOTION_API void convmotion_positions_solver_free(convmotion_positions_solver* solver);
+/* xyz: frames x joints x 3 floats (xyz_len must equal that), frame_ms apart (> 0; a tracker's
+ * own interval, fractional allowed); raw: frames x raw_dim (raw_len must equal that); fit (may
+ * be NULL): frames floats, the largest distance (mm) between a given joint and where the solved
+ * pose puts it (fit_len frames, ignored when fit is NULL). Positions no bone lengths can
+ * reach or a non-finite value: CONVMOTION_ERROR_FAILED naming frame and joint, the solver
+ * unchanged. */
+CONVMOTION_API int convmotion_positions_solver_solve(convmotion_positions_solver* solver, const float* xyz,
+                                                     size_t xyz_len, int frames, double frame_ms, float* raw,
+                                                     size_t raw_len, float* fit, size_t fit_len);
+/* World-frame positions (mm) of a forecast made from the frames solved so far, continuing
+ * from where the last of them put the root: forecast horizon x raw_dim, out horizon x joints x 3.
+ * CONVMOTION_ERROR_NOT_READY before any frame was solved. */
+CONVMOTION_API int convmotion_positions_solver_forecast_positions(const convmotion_positions_solver* solver,
+                                                                  const float* forecast, size_t forecast_len,
+                                                                  int horizon, float* out, size_t out_len);
+
+/* ---- Pose files and the installed data ------------------------------------------------ */
+
+/* A pose file (convmotion::read_pose_file): one frame a line, comma-separated numbers, gzip
+ * read as its text, an optional header row skipped. width: numbers a line (-1: any, the first
+ * line's); every: keep every N-th frame (>= 1). Errors name file, line and column. */
+typedef struct convmotion_pose_file convmotion_pose_file;
+CONVMOTION_API int convmotion_pose_file_read(const char* path, int width, int every, convmotion_pose_file** file);
+CONVMOTION_API void convmotion_pose_file_free(convmotion_pose_file* file);
+/* Frames kept, numbers a frame, the values (frames x width floats, owned by the handle), and
+ * the 1-based line of frame `index` in the file; -1 / NULL (error set) for a bad argument. */
+CONVMOTION_API int convmotion_pose_file_frames(const convmotion_pose_file* file);
+CONVMOTION_API int convmotion_pose_file_width(const convmotion_pose_file* file);
+CONVMOTION_API const float* convmotion_pose_file_values(const convmotion_pose_file* file);
+CONVMOTION_API int convmotion_pose_file_line(const convmotion_pose_file* file, int index);
+
+/* The installed data folder holding the shipped models and skeletons (convmotion::data_dir:
+ * $CONVMOTION_DATA_DIR, else share/convmotion beside the library, else the install prefix's),
+ * or NULL (error set) when none exists. Valid until the calling thread's next call. */
+CONVMOTION_API const char* convmotion_data_dir(void);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -83,6 +83,9 @@ class CONVMOTION_API Model {
   static constexpr float kDivergenceThreshold = 50.f;
   // The first frame (0-based) whose normalized_extent exceeds `threshold`, or -1 when none does.
   int first_diverged_frame(const float* raw, int frames, float threshold = kDivergenceThreshold) const;
+  // The training data's mean raw pose (norm.mean, raw_dim floats): a typical pose, for
+  // filling what an input cannot show (PositionsInState::previous).
+  const std::vector<float>& mean_pose() const;
 
   // Internal (src/model_impl.hpp: the packed weights the engine reads); not part of the
   // API. Use load().
