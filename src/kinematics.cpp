@@ -249,9 +249,13 @@ void world_positions(const Skeleton& sk, const float* raw, int frames, int frame
     const double* root_rotation = nullptr;
     double R[9];
     if (sk.root_encoding == RootEncoding::kDelta) {
-      // Martinez et al.'s revert_coordinate_space, row vectors: T += v R_prev, R = R_diff R_prev.
+      // Martinez et al.'s revert_coordinate_space, row vectors: T += v R_prev, R = R_diff R_prev,
+      // each over `steps` capture frames: the displacement counts steps times and the turn too
+      // (R_diff^steps = rot(steps r)), else every second row turns half as far as the data.
       double diff[9];
-      expmap_to_rotation(r + 3, diff);
+      const float turn[3] = {static_cast<float>(steps * r[3]), static_cast<float>(steps * r[4]),
+                             static_cast<float>(steps * r[5])};
+      expmap_to_rotation(turn, diff);
       for (int c = 0; c < 3; ++c)
         st.translation[c] +=
             steps * sk.root_mm * (r[0] * st.rotation[c] + r[1] * st.rotation[3 + c] + r[2] * st.rotation[6 + c]);

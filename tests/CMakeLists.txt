@@ -39,6 +39,9 @@ if(TARGET motionpred)
 endif()
 # Forward kinematics, and the figures of motionpred render (SVG parsed with expat).
 convmotion_test(test_kinematics test_kinematics.cpp)
+# Reads Human3.6M walks from ../shared/data/h36m (skipped where absent); fits their ground plane.
+target_compile_definitions(test_kinematics PRIVATE CONVMOTION_H36M_DATA_DIR="${CONVMOTION_H36M_DATA_DIR}")
+target_link_libraries(test_kinematics PRIVATE Eigen3::Eigen)
 pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
 convmotion_test(test_render test_render.cpp)
 target_link_libraries(test_render PRIVATE convmotion_render PkgConfig::EXPAT PkgConfig::ZLIB)

@@ -2,9 +2,11 @@
 // vectors, child rotation applied before the parent's) and the derived body sides.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <random>
 #include <set>
@@ -385,13 +387,13 @@ TEST(Kinematics, CmuRootScaleKeepsTheStanceFootInPlace) {
   EXPECT_LT(documented, 5.0);  // mm a frame: ~3.9
 }
 
-// Hand-computed: 10 units forward (+z) per 20 ms capture frame and a quarter turn about +y a
-// frame; at 40 ms a model frame spans two capture frames.
+// Hand-computed: 10 units forward (+z) and an eighth of a turn about +y per 20 ms capture
+// frame; at 40 ms a model frame spans two capture frames: 20 units and a quarter turn.
 TEST(Kinematics, H36mDeltaRootIntegratesAsRevertCoordinateSpace) {
   std::vector<float> raw(3 * 99, 0.f);
   for (int f = 0; f < 3; ++f) {
     raw[99 * f + 2] = 10.f;
-    raw[99 * f + 4] = static_cast<float>(kHalfPi);
+    raw[99 * f + 4] = static_cast<float>(kHalfPi / 2);
   }
   std::vector<float> w(3 * 32 * 3);
   RootState state;
@@ -400,10 +402,129 @@ TEST(Kinematics, H36mDeltaRootIntegratesAsRevertCoordinateSpace) {
   for (int f = 0; f < 3; ++f)
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(w[f * 96 + c], want[f][c], 1e-4) << f << " " << c;
   EXPECT_NEAR(state.translation[0], -20, 1e-4);
+  // At 20 ms a frame is one capture frame: 10 units and an eighth of a turn.
+  world_positions(h36m(), raw.data(), 3, 20, w.data());
+  const double s = 10 * std::sqrt(0.5);
+  const double want20[3][3] = {{0, 0, 10}, {-s, 0, 10 + s}, {-s - 10, 0, 10 + s}};
+  for (int f = 0; f < 3; ++f)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(w[f * 96 + c], want20[f][c], 1e-4) << f << " " << c;
   // A forecast continues the trajectory its seed integrated.
   const std::vector<float> seed(raw.begin(), raw.begin() + 2 * 99), forecast(raw.begin() + 2 * 99, raw.end());
+  world_positions(h36m(), raw.data(), 3, 40, w.data());
   const std::vector<float> f = forecast_positions(h36m(), seed.data(), 2, forecast.data(), 1, 40);
   for (int i = 0; i < 96; ++i) EXPECT_FLOAT_EQ(f[i], w[2 * 96 + i]) << i;
+}
+
+// Human3.6M as Martinez et al. prepared it, read where it lies (../shared/data/h36m: never
+// copied into the project); skipped where it is absent.
+const std::string kH36mData = CONVMOTION_H36M_DATA_DIR;
+
+struct WalkFigures {
+  double slip = 0;       // the lower toe's mean movement in the ground plane, mm a frame
+  double ground_sd = 0;  // spread of the lower toe about the fitted ground plane, mm
+  double tilt_deg = 0;   // the ground plane's normal against the world's +y
+  double speed = 0;      // the hips' mean speed in the ground plane, mm/s
+  double height = 0;     // median height of Head_Site above the lower toe, mm
+};
+
+// The world frame of a delta root is the first frame's root frame, and the files keep no
+// absolute orientation, so it is not level: "up" is the normal of the plane fitted to the
+// lower toe (refitted three times, the lower toe chosen along the previous normal).
+WalkFigures walk_figures(const std::vector<float>& w, int frames, int frame_ms) {
+  const Skeleton& s = h36m();
+  const int lt = joint_index(s, "LeftToeBase"), rt = joint_index(s, "RightToeBase"), head = joint_index(s, "Head_Site");
+  const size_t stride = 3 * static_cast<size_t>(s.joints);
+  auto at = [&](int f, int j) {
+    const float* p = &w[f * stride + 3 * j];
+    return Eigen::Vector3d(p[0], p[1], p[2]);
+  };
+  Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  auto lower = [&](int f) { return at(f, lt).dot(up) < at(f, rt).dot(up) ? lt : rt; };
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int pass = 0; pass < 3; ++pass) {
+    mean.setZero();
+    for (int f = 0; f < frames; ++f) mean += at(f, lower(f));
+    mean /= frames;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (int f = 0; f < frames; ++f) {
+      const Eigen::Vector3d d = at(f, lower(f)) - mean;
+      cov += d * d.transpose();
+    }
+    const Eigen::Vector3d n = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+    up = n.y() < 0 ? Eigen::Vector3d(-n) : n;
+  }
+  const Eigen::Matrix3d flat = Eigen::Matrix3d::Identity() - up * up.transpose();
+  WalkFigures r;
+  std::vector<double> heights;
+  for (int f = 0; f < frames; ++f) {
+    const int toe = lower(f);
+    const double off = (at(f, toe) - mean).dot(up);
+    r.ground_sd += off * off;
+    heights.push_back((at(f, head) - at(f, toe)).dot(up));
+    if (f == 0) continue;
+    r.slip += (flat * (at(f, toe) - at(f - 1, toe))).norm();
+    r.speed += (flat * (at(f, 0) - at(f - 1, 0))).norm();
+  }
+  r.slip /= frames - 1;
+  r.speed *= 1000.0 / (static_cast<double>(frames - 1) * frame_ms);
+  r.ground_sd = std::sqrt(r.ground_sd / frames);
+  r.tilt_deg = std::acos(up.y()) * 180 / 3.14159265358979323846;
+  std::nth_element(heights.begin(), heights.begin() + frames / 2, heights.end());
+  r.height = heights[static_cast<size_t>(frames / 2)];
+  return r;
+}
+
+// The reading of raw[0:6] (docs/API.md "World-frame positions, in millimetres") checked on
+// real walks: integrated over every 20 ms row the stance foot stays within about a
+// millimetre a frame, least at root_mm = 1 (10% either way slips more), on a flat ground
+// with a walker 1.5-1.6 m tall (head top above toe joint) at 0.7 m/s. Every second row (the
+// model's 40 ms frames) the turn of the skipped row counts too (R_diff^2): the hips then stay
+// within 0.4 m of the every-row trajectory over 30 s, where turning once a model frame drifted
+// 5 m.
+TEST(Kinematics, H36mWorldPositionsKeepTheStanceFootInPlace) {
+  for (const char* file : {"S1/walking_1.txt.gz", "S5/walking_1.txt.gz"}) {
+    const std::string path = kH36mData + "/" + file;
+    if (!std::ifstream(path).good()) GTEST_SKIP() << "no Human3.6M data at " << path;
+    PoseFile rows = read_pose_file(path, 99);
+    const int frames = std::min(rows.frames, 1500);  // 30 s at 50 Hz
+    rows.values.resize(static_cast<size_t>(frames) * 99);
+    auto positions = [&](double root_scale, int every) {
+      Skeleton s = h36m();
+      s.root_mm *= root_scale;
+      std::vector<float> raw;
+      for (int r = 0; r < frames; r += every)
+        raw.insert(raw.end(), rows.values.begin() + r * 99, rows.values.begin() + (r + 1) * 99);
+      std::vector<float> w(raw.size() / 99 * 96);
+      world_positions(s, raw.data(), static_cast<int>(raw.size() / 99), 20 * every, w.data());
+      return w;
+    };
+    const std::vector<float> all = positions(1.0, 1), half = positions(1.0, 2);
+    const int half_frames = static_cast<int>(half.size() / 96);
+    const WalkFigures at20 = walk_figures(all, frames, 20), at40 = walk_figures(half, half_frames, 40);
+    const double lower_scale = walk_figures(positions(0.9, 1), frames, 20).slip;
+    const double higher_scale = walk_figures(positions(1.1, 1), frames, 20).slip;
+    double drift = 0;  // the hips at 40 ms against the every-row trajectory, mm
+    for (int f = 0; f < half_frames; ++f)
+      drift = std::max(
+          drift, static_cast<double>(std::hypot(half[f * 96] - all[2 * f * 96], half[f * 96 + 1] - all[2 * f * 96 + 1],
+                                                half[f * 96 + 2] - all[2 * f * 96 + 2])));
+    std::printf(
+        "%s, %d rows: every row (20 ms): slip %.2f mm a frame (root x0.9 %.2f, x1.1 %.2f), ground sd %.1f mm, "
+        "tilt %.1f deg, speed %.0f mm/s, height %.0f mm; every second row (40 ms): slip %.2f mm a frame, ground sd "
+        "%.1f mm, hips at most %.0f mm off the every-row trajectory\n",
+        file, frames, at20.slip, lower_scale, higher_scale, at20.ground_sd, at20.tilt_deg, at20.speed, at20.height,
+        at40.slip, at40.ground_sd, drift);
+    EXPECT_LT(at20.slip, 1.5) << file;  // 0.54 (S1), 0.73 (S5)
+    EXPECT_LT(at20.slip, lower_scale) << file;
+    EXPECT_LT(at20.slip, higher_scale) << file;
+    EXPECT_LT(at20.ground_sd, 10) << file;  // 3.2, 5.3
+    EXPECT_GT(at20.height, 1450) << file;   // 1,559, 1,561
+    EXPECT_LT(at20.height, 1700) << file;
+    EXPECT_GT(at20.speed, 500) << file;  // 716, 680
+    EXPECT_LT(at20.speed, 1000) << file;
+    EXPECT_LT(at40.slip, 7) << file;  // 4.0, 6.0 (7.9, 7.8 turning once a model frame)
+    EXPECT_LT(drift, 600) << file;    // 227, 380 (5,303, 5,103 turning once)
+  }
 }
 
 }  // namespace

@@ -97,10 +97,11 @@ struct RootState {
 // World-frame joint positions in millimetres, root translation included, of `frames`
 // consecutive raw poses `frame_ms` apart (frame_ms > 0; a model's config().frame_ms).
 // xyz_mm: frames x joints x 3 floats, written. kAbsolute: each frame on its own. kDelta:
-// frame t's root = state before it advanced by its displacement (scaled by
-// frame_ms / root_delta_ms: one delta stands for every capture frame the model's frame spans)
-// and its relative rotation; `state` (nullptr: start at the identity) is read and left at
-// the last frame, so consecutive calls continue one trajectory. Throws Error as
+// frame t's root = state before it advanced by its displacement and turned by its relative
+// rotation, both scaled by s = frame_ms / root_delta_ms (one delta stands for every capture
+// frame the model's frame spans: s v, and R_diff^s = the exp-map s r); `state` (nullptr:
+// start at the identity) is read and left at the last frame, so consecutive calls continue
+// one trajectory. Throws Error as
 // forward_kinematics does, and for frames < 0 or frame_ms <= 0.
 CONVMOTION_API void world_positions(const Skeleton& skeleton, const float* raw, int frames, int frame_ms, float* xyz_mm,
                                     RootState* state = nullptr);
