@@ -475,9 +475,8 @@ int convmotion_positions_solver_create(const convmotion_model* model, convmotion
 
 void convmotion_positions_solver_free(convmotion_positions_solver* solver) { delete solver; }
 
-int convmotion_positions_solver_solve(convmotion_positions_solver* solver, const float* xyz, size_t xyz_len,
-                                      int frames, double frame_ms, float* raw, size_t raw_len, float* fit,
-                                      size_t fit_len) {
+int convmotion_positions_solver_solve(convmotion_positions_solver* solver, const float* xyz, size_t xyz_len, int frames,
+                                      double frame_ms, float* raw, size_t raw_len, float* fit, size_t fit_len) {
   constexpr const char* fn = "convmotion_positions_solver_solve";
   if (solver == nullptr) return null_argument(fn, "solver");
   if (xyz == nullptr) return null_argument(fn, "xyz");
@@ -493,8 +492,7 @@ int convmotion_positions_solver_solve(convmotion_positions_solver* solver, const
   if (raw_len != n * s.raw_dim)
     return wrong_length(fn, "raw", raw_len, n * s.raw_dim,
                         "frames " + std::to_string(frames) + " x raw_dim " + std::to_string(s.raw_dim));
-  if (fit != nullptr && fit_len != n)
-    return wrong_length(fn, "fit", fit_len, n, "frames " + std::to_string(frames));
+  if (fit != nullptr && fit_len != n) return wrong_length(fn, "fit", fit_len, n, "frames " + std::to_string(frames));
   return guarded(fn, [&] {
     convmotion::raw_from_positions(s, xyz, frames, frame_ms, raw, fit, &solver->state);
     return CONVMOTION_OK;

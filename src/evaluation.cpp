@@ -461,8 +461,7 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
         world_positions(*skeleton, seeds.data() + w * S * R, seed_len, cfg.frame_ms, xyz.data());
         PositionsInState solver;  // a tracker's first frame: nothing known before it
         solver.previous = model->mean_pose();
-        raw_from_positions(*skeleton, xyz.data(), seed_len, cfg.frame_ms, solved.data() + w * S * R, nullptr,
-                           &solver);
+        raw_from_positions(*skeleton, xyz.data(), seed_len, cfg.frame_ms, solved.data() + w * S * R, nullptr, &solver);
       }
       forecaster.forecast(solved.data(), W, horizon, forecast_solved.data());
     }

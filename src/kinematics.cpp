@@ -416,8 +416,8 @@ bool negligible_bone(const Skeleton& sk, int j) {
 
 }  // namespace
 
-void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, double frame_ms, float* raw,
-                        float* fit, PositionsInState* state) {
+void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, double frame_ms, float* raw, float* fit,
+                        PositionsInState* state) {
   check_skeleton(sk, "raw_from_positions");
   if (frames < 0) throw Error("raw_from_positions: frames must be >= 0, got " + std::to_string(frames));
   if (!(frame_ms > 0) || !std::isfinite(frame_ms)) {
@@ -493,13 +493,17 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
     const bool relative_root = delta && st.frames > 0;
     for (int q = 0; q < n; ++q) {
       const int p = sk.parents[q];
-      const Mat3 parent = p >= 0         ? column_form(global.data() + 9 * p)
+      const Mat3 parent = p >= 0          ? column_form(global.data() + 9 * p)
                           : relative_root ? column_form(st.root.rotation)
                                           : Mat3::Identity();
       // The reference: the previous frame's local rotation on the current parent (carries the
       // twist that positions cannot show, and the rotation of a joint with no evidence).
+      // A delta root's raw[3:6] is a turn per capture frame: `steps` of them a frame.
+      const float scale = q == 0 && relative_root ? static_cast<float>(steps) : 1.f;
+      const float* prev_raw = st.previous.data() + 3 + 3 * q;
+      const float prev_turn[3] = {scale * prev_raw[0], scale * prev_raw[1], scale * prev_raw[2]};
       double prev_local[9];
-      expmap_to_rotation(st.previous.data() + 3 + 3 * q, prev_local);
+      expmap_to_rotation(prev_turn, prev_local);
       const Mat3 reference = parent * column_form(prev_local);
       // Bone g as this joint, turned as the reference, holds it; through negligible joints
       // between (indirect evidence), each turned by its own previous local rotation.
@@ -531,7 +535,8 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
       // Back to row form, and the local rotation r_q = R_q R_p^T (column: m_l = parent^T m).
       for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 3; ++k) global[9 * q + 3 * k + i] = m(i, k);
-      rotation_to_expmap((parent.transpose() * m).transpose(), st.previous.data() + 3 + 3 * q, out + 3 + 3 * q);
+      rotation_to_expmap((parent.transpose() * m).transpose(), prev_turn, out + 3 + 3 * q);
+      for (int c = 0; c < 3; ++c) out[3 + 3 * q + c] /= scale;
     }
     if (!delta) {
       for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(root_mm[c] / sk.root_mm);
@@ -546,8 +551,8 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
       const double d[3] = {root_mm[0] - st.root.translation[0], root_mm[1] - st.root.translation[1],
                            root_mm[2] - st.root.translation[2]};
       for (int c = 0; c < 3; ++c)
-        out[c] = static_cast<float>((d[0] * R[3 * c] + d[1] * R[3 * c + 1] + d[2] * R[3 * c + 2]) /
-                                    (steps * sk.root_mm));
+        out[c] =
+            static_cast<float>((d[0] * R[3 * c] + d[1] * R[3 * c + 1] + d[2] * R[3 * c + 2]) / (steps * sk.root_mm));
     }
     if (fit) {
       // The solved pose placed as world_positions places it: this frame's root rotation

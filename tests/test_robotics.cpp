@@ -317,7 +317,8 @@ TEST(PositionsIn, DeltaRootRoundTripsThroughWorldPositions) {
   double worst = 0, root = 0;
   for (size_t i = 0; i < xyz.size(); ++i) worst = std::max(worst, static_cast<double>(std::abs(xyz[i] - back[i])));
   for (int f = 0; f < frames; ++f)
-    for (int k = 0; k < 6; ++k) root = std::max(root, static_cast<double>(std::abs(raw[f * dim + k] - solved[f * dim + k])));
+    for (int k = 0; k < 6; ++k)
+      root = std::max(root, static_cast<double>(std::abs(raw[f * dim + k] - solved[f * dim + k])));
   EXPECT_LT(worst, 1e-3);
   EXPECT_LT(root, 2e-3);  // float positions a few metres from the origin
   for (int f = 0; f < frames; ++f) EXPECT_LT(fit[f], 1e-3) << f;

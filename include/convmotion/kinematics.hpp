@@ -126,20 +126,18 @@ struct PositionsInState {
 };
 
 // Inverse of world_positions: world-frame joint positions (mm) of `frames` consecutive
-// frames `frame_ms` apart (a tracker's own interval may be fractional) -> raw poses. Each joint's rotation is solved from its bones'
-// directions: the swing that takes the rest bone to the observed one, plus the twist about
-// the bone that positions cannot show, chosen as small as possible when the joint has one
-// child (and, when it has several, fitted to all of them); over time the twist (and any
-// rotation of a joint with no bone to show it) is carried from the previous frame, so the
-// result is continuous; how a turn is shared by a joint and a child that sits on it
-// (Human3.6M's hips and spine, 0.1 mm apart) is kept as it was too. kDelta (Human3.6M): the root's displacement and rotation are taken
-// relative to the previous frame's root; the very first frame (a fresh `state`, or none) is
-// its own reference, so its raw[0:6] are zero, as at the start of a Human3.6M file.
-// raw: frames x raw_dim, written. fit (optional): frames floats, the largest distance (mm)
-// between a joint's given position and where the solved pose puts it. state (optional): read
-// and left at the last frame. Throws Error for frames < 0, frame_ms <= 0, a non-finite value,
-// or a bone whose observed length is under half or over twice its skeleton length (positions
-// no rotation can reach), naming frame and joint; `state` is then unchanged.
+// frames `frame_ms` apart (a tracker's own interval may be fractional) -> raw poses. Each joint's rotation is solved
+// from its bones' directions: the swing that takes the rest bone to the observed one, plus the twist about the bone
+// that positions cannot show, chosen as small as possible when the joint has one child (and, when it has several,
+// fitted to all of them); over time the twist (and any rotation of a joint with no bone to show it) is carried from the
+// previous frame, so the result is continuous; how a turn is shared by a joint and a child that sits on it (Human3.6M's
+// hips and spine, 0.1 mm apart) is kept as it was too. kDelta (Human3.6M): the root's displacement and rotation are
+// taken relative to the previous frame's root; the very first frame (a fresh `state`, or none) is its own reference, so
+// its raw[0:6] are zero, as at the start of a Human3.6M file. raw: frames x raw_dim, written. fit (optional): frames
+// floats, the largest distance (mm) between a joint's given position and where the solved pose puts it. state
+// (optional): read and left at the last frame. Throws Error for frames < 0, frame_ms <= 0, a non-finite value, or a
+// bone whose observed length is under half or over twice its skeleton length (positions no rotation can reach), naming
+// frame and joint; `state` is then unchanged.
 CONVMOTION_API void raw_from_positions(const Skeleton& skeleton, const float* xyz_mm, int frames, double frame_ms,
                                        float* raw, float* fit = nullptr, PositionsInState* state = nullptr);
 
