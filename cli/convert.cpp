@@ -28,8 +28,9 @@ void run_convert(const ConvertOptions& o) {
     // Joint positions (mm, world frame) -> raw poses: the inverse of --to positions.
     const convmotion::PoseFile in = convmotion::read_pose_file(o.input, 3 * sk.joints, o.every);
     std::vector<float> raw(static_cast<size_t>(in.frames) * sk.raw_dim);
+    convmotion::PositionsInState state = convmotion::positions_in_state(*model);
     try {
-      convmotion::raw_from_positions(sk, in.values.data(), in.frames, frame_ms, raw.data());
+      convmotion::raw_from_positions(sk, in.values.data(), in.frames, frame_ms, raw.data(), nullptr, &state);
     } catch (const convmotion::Error& e) {
       throw convmotion::Error(o.input + ": " + e.what());
     }

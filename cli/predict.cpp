@@ -68,13 +68,14 @@ struct Input {
   std::vector<convmotion::RootState> roots;
 };
 
-Input read_input(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
+Input read_input(const std::string& path, const convmotion::Model& model, const PredictOptions& o) {
+  const convmotion::Config& cfg = model.config();
   if (o.input_format != "positions") return {convmotion::read_pose_csv(path, cfg.raw_dim), {}};
   const convmotion::Skeleton& sk = convmotion::skeleton_for_dataset(cfg.dataset);
   Input in{convmotion::read_pose_csv(path, 3 * sk.joints), {}};
   convmotion::PoseTable& t = in.table;
   std::vector<float> raw(static_cast<size_t>(t.rows) * sk.raw_dim);
-  convmotion::PositionsInState state;
+  convmotion::PositionsInState state = convmotion::positions_in_state(model);
   for (int r = 0; r < t.rows; ++r) {
     try {
       convmotion::raw_from_positions(sk, t.values.data() + static_cast<size_t>(r) * t.cols, 1,
@@ -96,8 +97,9 @@ Input read_input(const std::string& path, const convmotion::Config& cfg, const P
 
 // The seed of one input: every `every`-th row from the first, then seed_length frames
 // from --start (default: the last ones); with --continuation the frames after it too.
-Sequence read_sequence(const std::string& path, const convmotion::Config& cfg, const PredictOptions& o) {
-  const Input in = read_input(path, cfg, o);
+Sequence read_sequence(const std::string& path, const convmotion::Model& model, const PredictOptions& o) {
+  const convmotion::Config& cfg = model.config();
+  const Input in = read_input(path, model, o);
   const convmotion::PoseTable& t = in.table;
   const std::vector<float> frames = subsample(t, o.every);
   const int kept = static_cast<int>(frames.size() / cfg.raw_dim);
@@ -207,11 +209,11 @@ void run_predict(const PredictOptions& o) {
   std::vector<Sequence> sequences;
   std::vector<float> seeds;
   for (const std::string& in : o.inputs) {
-    sequences.push_back(read_sequence(in, cfg, o));
+    sequences.push_back(read_sequence(in, *model, o));
     seeds.insert(seeds.end(), sequences.back().seed.begin(), sequences.back().seed.end());
   }
   if (!o.truth.empty()) {
-    sequences[0].truth = subsample(read_input(o.truth, cfg, o).table, o.every);
+    sequences[0].truth = subsample(read_input(o.truth, *model, o).table, o.every);
   }
 
   // The forecasts are held in memory until every one is known to be finite.

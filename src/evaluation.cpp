@@ -459,8 +459,7 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
     if (skeleton) {
       for (size_t w = 0; w < static_cast<size_t>(W); ++w) {
         world_positions(*skeleton, seeds.data() + w * S * R, seed_len, cfg.frame_ms, xyz.data());
-        PositionsInState solver;  // a tracker's first frame: nothing known before it
-        solver.previous = model->mean_pose();
+        PositionsInState solver = positions_in_state(*model);  // a tracker's first frame: nothing before it
         raw_from_positions(*skeleton, xyz.data(), seed_len, cfg.frame_ms, solved.data() + w * S * R, nullptr, &solver);
       }
       forecaster.forecast(solved.data(), W, horizon, forecast_solved.data());

@@ -457,7 +457,53 @@ static void test_robotics(const char* fixtures, const convmotion_model* fixture)
   CHECK_STATUS(convmotion_stream_push_timed(stream, 300.0, pose, 116, NULL, NULL), CONVMOTION_ERROR_ARGUMENT,
                "frame holds 116 floats");
   convmotion_stream_free(stream);
+
+  /* Positions in: the walking file's first frames as positions, solved back, placed again. */
+  snprintf(path, sizeof path, "%s/../../data/samples/walking_1.txt", fixtures);
+  convmotion_pose_file* file = NULL;
+  CHECK_STATUS(convmotion_pose_file_read(path, 117, 2, &file), CONVMOTION_OK, NULL);
+  CHECK(convmotion_pose_file_width(file) == 117 && convmotion_pose_file_frames(file) > 3);
+  CHECK(convmotion_pose_file_line(file, 1) == 3); /* every second line */
+  CHECK(convmotion_pose_file_line(file, 1 << 20) == -1);
+  CHECK(strstr(convmotion_last_error(), "is out of range, the file has") != NULL);
+  convmotion_positions_solver* solver = NULL;
+  CHECK_STATUS(convmotion_positions_solver_create(cmu, &solver), CONVMOTION_OK, NULL);
+  float frame_xyz[38 * 3], solved[117], back[38 * 3], fit = -1.f;
+  CHECK_STATUS(convmotion_positions_solver_forecast_positions(solver, pose, 117, 1, back, 38 * 3),
+               CONVMOTION_ERROR_NOT_READY, "no frame was solved yet");
+  for (int f = 0; f < 3 && file != NULL; ++f) {
+    const float* raw = convmotion_pose_file_values(file) + 117 * f;
+    CHECK_STATUS(convmotion_forecast_positions(cmu, raw, 117, 1, raw, 117, 1, frame_xyz, 38 * 3), CONVMOTION_OK, NULL);
+    CHECK_STATUS(convmotion_positions_solver_solve(solver, frame_xyz, 38 * 3, 1, 33.3, solved, 117, &fit, 1),
+                 CONVMOTION_OK, NULL);
+    CHECK(fit >= 0.f && fit < 1e-2f);
+    CHECK_STATUS(convmotion_positions_solver_forecast_positions(solver, solved, 117, 1, back, 38 * 3), CONVMOTION_OK,
+                 NULL);
+    float worst = 0.f;
+    for (int k = 0; k < 38 * 3; ++k) worst = fmaxf(worst, fabsf(back[k] - frame_xyz[k]));
+    CHECK(worst < 1e-2f);
+  }
+  CHECK_STATUS(convmotion_positions_solver_solve(solver, frame_xyz, 38 * 3 - 1, 1, 40.0, solved, 117, NULL, 0),
+               CONVMOTION_ERROR_ARGUMENT, "xyz holds 113 floats, expected frames 1 x joints 38 x 3 = 114");
+  frame_xyz[7] += 5000.f; /* a knee five metres off: no bone reaches it */
+  CHECK_STATUS(convmotion_positions_solver_solve(solver, frame_xyz, 38 * 3, 1, 40.0, solved, 117, NULL, 0),
+               CONVMOTION_ERROR_FAILED, "no rotation reaches these positions");
+  convmotion_positions_solver_free(solver);
+  convmotion_pose_file_free(file);
+  CHECK_STATUS(convmotion_pose_file_read("/nonexistent/p.csv", -1, 1, &file), CONVMOTION_ERROR_FAILED,
+               "/nonexistent/p.csv");
+  CHECK(file == NULL);
   convmotion_model_free(cmu);
+}
+
+static void test_data_dir(const char* fixtures) {
+  CHECK(setenv("CONVMOTION_DATA_DIR", fixtures, 1) == 0);
+  const char* dir = convmotion_data_dir();
+  CHECK(dir != NULL && strcmp(dir, fixtures) == 0);
+  CHECK(setenv("CONVMOTION_DATA_DIR", "/nonexistent/share", 1) == 0);
+  CHECK(convmotion_data_dir() == NULL);
+  CHECK(strstr(convmotion_last_error(), "$CONVMOTION_DATA_DIR is \"/nonexistent/share\"") != NULL);
+  unsetenv("CONVMOTION_DATA_DIR");
 }
 
 int main(int argc, char** argv) {
@@ -494,6 +540,7 @@ int main(int argc, char** argv) {
   test_ownership(model_path, &seeds, &want);
   test_model_without_classes(fixtures);
   test_thread_local_errors();
+  test_data_dir(fixtures);
 
   free(seeds.data);
   free(want.data);

@@ -691,6 +691,35 @@ TEST(CliPositions, PredictReadsJointPositionsAsInput) {
   EXPECT_EQ(read_pose_csv(dir.path("f.csv"), 114).rows, 5);
 }
 
+// Human3.6M stores the root's motion, not its place: positions in, positions out continue in
+// the input's own world frame. A made-up walk (the Human3.6M data may not be copied here):
+// the zero pose gliding 20 mm a capture frame along z, 120 frames.
+TEST(CliPositions, Human36mPositionsInForecastFromWhereTheInputLeftTheRoot) {
+  const std::string h36m = kRepo + "/weights/h36m.safetensors";
+  TempDir dir;
+  std::string raw;
+  for (int f = 0; f < 120; ++f) {
+    for (int k = 0; k < 99; ++k) raw += (k == 2 && f > 0 ? "20" : "0") + std::string(k < 98 ? "," : "\n");
+  }
+  testing::write_text(dir.path("raw.csv"), raw);
+  ASSERT_EQ(motionpred("convert -m " + quote(h36m) + " -i " + quote(dir.path("raw.csv")) + " --to positions -o " +
+                       quote(dir.path("p.csv")))
+                .exit_code,
+            0);
+  const convmotion::PoseFile in = convmotion::read_pose_file(dir.path("p.csv"), 96);
+  const CommandResult r =
+      motionpred("predict -q -m " + quote(h36m) + " -i " + quote(dir.path("p.csv")) +
+                 " --input-format positions -H 5 --output-format positions -o " + quote(dir.path("f.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const convmotion::PoseFile out = convmotion::read_pose_file(dir.path("f.csv"), 96);
+  ASSERT_EQ(out.frames, 5);
+  // The input's hips end at z = 119 x 40 mm (every frame 40 ms, two capture frames); the
+  // forecast's first frame is within a frame's travel of there, not back at the origin.
+  const float last_z = in.values[static_cast<size_t>(in.frames - 1) * 96 + 2];
+  EXPECT_NEAR(last_z, 119 * 40.f, 1.f);
+  EXPECT_NEAR(out.values[2], last_z, 80.f);
+}
+
 TEST(CliDivergence, ALongForecastWarnsWhereItLeftTheTrainingData) {
   TempDir dir;
   const CommandResult r = motionpred("predict -q -m " + quote(kShipped) + " -i " + quote(kWalking) +

@@ -622,6 +622,29 @@ TEST(H36mEvaluation, ModelRowEqualsPerWindowRecomputation) {
   }
 }
 
+// --from-positions adds the forecast from each seed as a tracker would give it (positions
+// solved back into raw poses) as a third predictor, against the same truth. The figures
+// are pinned as docs/API.md reports them ("Joint positions in"): the model itself is
+// unchanged by the option, and the from-positions forecast is the one measured there.
+TEST(CmuEvaluation, FromPositionsIsAThirdPredictorWithTheDocumentedFigures) {
+  const std::string model = kRepo + "/weights/cmu.safetensors";
+  if (!t::file_exists(model)) GTEST_SKIP() << "no weights/cmu.safetensors";
+  if (!have_cmu_data()) GTEST_SKIP() << "no CMU data at " << kCmuData;
+  ev::Options o;
+  o.data_dir = kCmuData;
+  o.threads = 2;
+  const json plain = json::parse(ev::format_json(ev::evaluate(convmotion::Model::load(model), model, o)));
+  o.from_positions = true;
+  const ev::Report report = ev::evaluate(convmotion::Model::load(model), model, o);
+  EXPECT_EQ(report.predictors, (std::vector<std::string>{"model", "zero_velocity", "from_positions"}));
+  const json got = json::parse(ev::format_json(report));
+  EXPECT_EQ(got["average_5"]["model_mpjpe"], plain["average_5"]["model_mpjpe"]);
+  const json& from = got["average_5"]["from_positions_mpjpe"];
+  EXPECT_NEAR(from["80"].get<double>(), 37.757, 0.01);
+  EXPECT_NEAR(from["400"].get<double>(), 82.905, 0.01);
+  EXPECT_NEAR(from["1000"].get<double>(), 124.109, 0.01);
+}
+
 TEST(CmuEvaluation, DivergingForecastIsAnErrorNotANumberInTheTable) {
   t::TempDir d;
   json cfg = t::small_config(false);

@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     int ticks = 0, resets = 0, diverged = 0;
     // Carries the solver from frame to frame: the twists positions cannot show, and (for the
     // Human3.6M model, whose raw poses hold the root's motion, not its place) the root's pose.
-    convmotion::PositionsInState solver;
+    convmotion::PositionsInState solver = convmotion::positions_in_state(*model);
     double previous_ms = 0;
     for (int f = 0; f < tracked.frames; ++f) {
       const float* row = tracked.values.data() + static_cast<size_t>(f) * width;

@@ -122,8 +122,18 @@ struct PositionsInState {
   // model's Model::mean_pose()): what positions cannot show starts from it instead of from
   // the zero pose. Empty: the zero pose.
   std::vector<float> previous;
+  // Optional, raw_dim floats each: the training data's mean pose and, per dim, 1 / variance
+  // (large for a dim the model does not read: its forecasts hold that dim at the mean). Given, a twist that positions
+  // cannot show is chosen where the joint's rotation (and its child's) lies nearest that data, instead of being carried
+  // from the previous frame: a model forecasts better from poses like those it was trained on.
+  // positions_in_state(model) fills both and `previous`.
+  std::vector<float> prior_mean, prior_weight;
   RootState root;  // kDelta: the root's world pose at the last solved frame
 };
+
+// A fresh state for solving positions into `model`'s raw poses: its mean pose as the start
+// and its training statistics as the prior.
+CONVMOTION_API PositionsInState positions_in_state(const Model& model);
 
 // Inverse of world_positions: world-frame joint positions (mm) of `frames` consecutive
 // frames `frame_ms` apart (a tracker's own interval may be fractional) -> raw poses. Each joint's rotation is solved
