@@ -61,5 +61,8 @@ std::string to_svg(const Scene& scene);
 // The same drawing as an <svg> element only, for embedding in HTML.
 std::string svg_element(const Scene& scene, const std::string& id = "");
 std::string xml_escape(const std::string& text);
+// `text` as well-formed UTF-8 without control characters (tab kept): each byte that starts
+// no valid sequence becomes U+FFFD. What both back ends draw.
+std::string printable_utf8(const std::string& text);
 
 }  // namespace convmotion::render

@@ -94,10 +94,33 @@ size_t utf8_sequence(const std::string& text, size_t i) {
 
 }  // namespace
 
-std::string xml_escape(const std::string& text) {
+std::string printable_utf8(const std::string& text) {
   std::string out;
   for (size_t i = 0; i < text.size();) {
-    const char c = text[i];
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x80) {
+      // A byte that starts no valid sequence (a Latin-1 file name, a cut title) is shown as
+      // U+FFFD, the replacement character.
+      const size_t n = utf8_sequence(text, i);
+      if (n == 0) {
+        out += "\xEF\xBF\xBD";
+        ++i;
+      } else {
+        out.append(text, i, n);
+        i += n;
+      }
+      continue;
+    }
+    // Control characters are not allowed in XML 1.0; they have no business in a label.
+    if (c >= 0x20 || c == '\t') out.push_back(static_cast<char>(c));
+    ++i;
+  }
+  return out;
+}
+
+std::string xml_escape(const std::string& text) {
+  std::string out;
+  for (const char c : printable_utf8(text)) {  // an XML file must be well-formed UTF-8
     switch (c) {
       case '&':
         out += "&amp;";
@@ -115,23 +138,8 @@ std::string xml_escape(const std::string& text) {
         out += "&apos;";
         break;
       default:
-        if (static_cast<unsigned char>(c) >= 0x80) {
-          // An XML file must be well-formed UTF-8: a byte that starts no valid sequence (a
-          // Latin-1 file name, a cut title) is shown as U+FFFD, the replacement character.
-          const size_t n = utf8_sequence(text, i);
-          if (n == 0) {
-            out += "\xEF\xBF\xBD";
-            ++i;
-          } else {
-            out.append(text, i, n);
-            i += n;
-          }
-          continue;
-        }
-        // Control characters are not allowed in XML 1.0; they have no business in a label.
-        if (static_cast<unsigned char>(c) >= 0x20 || c == '\t') out.push_back(c);
+        out.push_back(c);
     }
-    ++i;
   }
   return out;
 }
