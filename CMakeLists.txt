@@ -52,7 +52,7 @@ pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(Eigen3 3.3 REQUIRED CONFIG)
 find_package(Threads REQUIRED)
-pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)  # gzip pose files (Human3.6M), PNG output
+pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)  # gzip pose files (Human3.6M)
 
 add_library(convmotion_warnings INTERFACE)
 target_compile_options(convmotion_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
@@ -129,12 +129,16 @@ add_library(convmotion::convmotion_shared ALIAS convmotion_shared)
 add_library(convmotion::convmotion_static ALIAS convmotion)
 
 # Figures (SVG, PNG, GIF, HTML) for motionpred render / eval --plot: internal, not installed,
-# so the installed library does not depend on zlib.
-add_library(convmotion_render STATIC src/render/svg.cpp src/render/raster.cpp src/render/font.cpp
-                                     src/render/png.cpp src/render/gif.cpp src/render/motion.cpp
-                                     src/render/figure.cpp src/render/plot.cpp)
-target_include_directories(convmotion_render PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(convmotion_render PUBLIC convmotion PRIVATE PkgConfig::ZLIB convmotion_warnings)
+# linked only by motionpred and the tests, so the installed library does not depend on cairo
+# (drawing, text, PNG) or giflib (GIF), and a build of the library alone does not need them.
+if(CONVMOTION_BUILD_CLI OR CONVMOTION_BUILD_TESTS)
+  pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+  find_package(GIF 5 REQUIRED)
+  add_library(convmotion_render STATIC src/render/svg.cpp src/render/cairo.cpp src/render/gif.cpp
+                                       src/render/motion.cpp src/render/figure.cpp src/render/plot.cpp)
+  target_include_directories(convmotion_render PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(convmotion_render PUBLIC convmotion PRIVATE PkgConfig::CAIRO GIF::GIF convmotion_warnings)
+endif()
 
 if(CONVMOTION_BUILD_CLI)
   find_package(CLI11 REQUIRED CONFIG)

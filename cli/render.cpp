@@ -9,7 +9,6 @@
 #include "csv.hpp"
 #include "render/figure.hpp"
 #include "render/motion.hpp"
-#include "render/raster.hpp"
 
 namespace motionpred {
 namespace {

@@ -8,7 +8,10 @@ packages=(
   libeigen3-dev libopenblas-dev          # math
   nlohmann-json3-dev libcli11-dev        # JSON header parsing, command line
   libgtest-dev                           # tests
-  zlib1g-dev libexpat1-dev               # PNG output of motionpred render; its tests parse the SVG
+  zlib1g-dev                             # gzip pose files (Human3.6M)
+  libcairo2-dev fonts-dejavu-core        # motionpred render's PNG and GIF frames, text in DejaVu Sans
+  libgif-dev                             # motionpred render's GIF animations
+  libexpat1-dev                          # the render tests parse the SVG
   libbenchmark-dev                       # bench/ (compiled in CI, not timed)
   time                                   # /usr/bin/time -v: peak RSS in tools/compare.py
   clang libclang-rt-dev                  # fuzzers and sanitizers

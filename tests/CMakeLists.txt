@@ -37,11 +37,12 @@ target_compile_definitions(test_eval PRIVATE CONVMOTION_CMU_DATA_DIR="${CONVMOTI
 if(TARGET motionpred)
   add_dependencies(test_eval motionpred)
 endif()
-# Forward kinematics, and the figures of motionpred render (SVG parsed with expat).
+# Forward kinematics, and the figures of motionpred render (SVG parsed with expat, PNG read
+# back with cairo, GIF with giflib).
 convmotion_test(test_kinematics test_kinematics.cpp)
 pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
 convmotion_test(test_render test_render.cpp)
-target_link_libraries(test_render PRIVATE convmotion_render PkgConfig::EXPAT PkgConfig::ZLIB)
+target_link_libraries(test_render PRIVATE convmotion_render PkgConfig::EXPAT PkgConfig::CAIRO GIF::GIF)
 convmotion_test(test_joint_error test_joint_error.cpp)
 # Timestamped frames, the divergence flag, pose files, data_dir and joint positions in.
 convmotion_test(test_robotics test_robotics.cpp)

@@ -1,8 +1,10 @@
-// The figures of motionpred render: SVG strips (parsed with expat), the PNG and GIF encoders
-// (decoded here independently), the HTML animation and the command's errors.
+// The figures of motionpred render: SVG strips (parsed with expat), the cairo raster and
+// its PNG and GIF files (read back with cairo and giflib), the HTML animation and the
+// command's errors.
+#include <cairo.h>
 #include <expat.h>
+#include <gif_lib.h>
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
@@ -270,56 +272,68 @@ TEST(RenderStrip, RejectsMismatchedClips) {
   EXPECT_THROW(render::strip_scene(c), Error);
 }
 
-// ---- PNG ----
+// ---- raster (cairo) and PNG ----
 
-uint32_t be32(const std::string& s, size_t at) {
-  return (uint32_t{static_cast<uint8_t>(s[at])} << 24) | (uint32_t{static_cast<uint8_t>(s[at + 1])} << 16) |
-         (uint32_t{static_cast<uint8_t>(s[at + 2])} << 8) | static_cast<uint8_t>(s[at + 3]);
-}
-
-// Decodes what encode_png writes (8-bit RGB, one IDAT or several, filters None/Sub/Up).
+// Reads a PNG back with cairo, independently of how it was written; fails the test when
+// it is not a PNG cairo can load.
 Image decode_png(const std::string& png) {
   Image im;
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-  std::string idat;
-  size_t at = 8;
-  bool ended = false;
-  while (at + 12 <= png.size()) {
-    const uint32_t len = be32(png, at);
-    const std::string type = png.substr(at + 4, 4);
-    const uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(png.data() + at + 4), len + 4);
-    EXPECT_EQ(be32(png, at + 8 + len), static_cast<uint32_t>(crc)) << type << " CRC";
-    if (type == "IHDR") {
-      im.width = static_cast<int>(be32(png, at + 8));
-      im.height = static_cast<int>(be32(png, at + 12));
-      EXPECT_EQ(png[at + 16], 8);  // bit depth
-      EXPECT_EQ(png[at + 17], 2);  // RGB
-    } else if (type == "IDAT") {
-      idat += png.substr(at + 8, len);
-    } else if (type == "IEND") {
-      ended = true;
-    }
-    at += 12 + len;
+  EXPECT_EQ(png.size() > 25 ? png[25] : -1, 2) << "colour type: RGB";
+  struct Reader {
+    const std::string& bytes;
+    size_t at = 0;
+  } reader{png};
+  cairo_surface_t* s = cairo_image_surface_create_from_png_stream(
+      [](void* closure, unsigned char* data, unsigned int n) {
+        auto* r = static_cast<Reader*>(closure);
+        if (r->bytes.size() - r->at < n) return CAIRO_STATUS_READ_ERROR;
+        std::memcpy(data, r->bytes.data() + r->at, n);
+        r->at += n;
+        return CAIRO_STATUS_SUCCESS;
+      },
+      &reader);
+  if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
+    ADD_FAILURE() << "cairo cannot read the PNG: " << cairo_status_to_string(cairo_surface_status(s));
+  } else {
+    EXPECT_EQ(cairo_image_surface_get_format(s), CAIRO_FORMAT_RGB24);  // opaque
+    im.width = cairo_image_surface_get_width(s);
+    im.height = cairo_image_surface_get_height(s);
+    const unsigned char* data = cairo_image_surface_get_data(s);
+    const int stride = cairo_image_surface_get_stride(s);
+    for (int y = 0; y < im.height; ++y)
+      for (int x = 0; x < im.width; ++x) {
+        uint32_t px;
+        std::memcpy(&px, data + static_cast<size_t>(y) * stride + 4 * static_cast<size_t>(x), 4);
+        im.rgb.insert(im.rgb.end(),
+                      {static_cast<uint8_t>(px >> 16), static_cast<uint8_t>(px >> 8), static_cast<uint8_t>(px)});
+      }
   }
-  EXPECT_TRUE(ended);
-  EXPECT_EQ(at, png.size());
-  const size_t stride = static_cast<size_t>(im.width) * 3;
-  std::vector<uint8_t> raw((stride + 1) * im.height);
-  uLongf raw_len = static_cast<uLongf>(raw.size());
-  EXPECT_EQ(uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(idat.data()), idat.size()), Z_OK);
-  EXPECT_EQ(raw_len, raw.size());
-  im.rgb.resize(stride * im.height);
-  for (int y = 0; y < im.height; ++y) {
-    const uint8_t filter = raw[y * (stride + 1)];
-    const uint8_t* in = raw.data() + y * (stride + 1) + 1;
-    uint8_t* out = im.rgb.data() + y * stride;
-    for (size_t i = 0; i < stride; ++i) {
-      const uint8_t left = i >= 3 ? out[i - 3] : 0, up = y > 0 ? out[i - stride] : 0;
-      out[i] = static_cast<uint8_t>(in[i] + (filter == 1 ? left : filter == 2 ? up : 0));
-    }
-    EXPECT_LE(filter, 2);
-  }
+  cairo_surface_destroy(s);
   return im;
+}
+
+constexpr render::Rgb kWhite{255, 255, 255};
+
+// Pixels in [x0, x1) x [y0, y1) that differ from the background, and their bounding box.
+struct Ink {
+  int count = 0, left = 1 << 30, right = -1, top = 1 << 30, bottom = -1;
+  std::set<uint32_t> shades;  // distinct non-background colours
+};
+Ink ink_in(const Image& im, int x0, int y0, int x1, int y1) {
+  Ink ink;
+  for (int y = std::max(y0, 0); y < std::min(y1, im.height); ++y)
+    for (int x = std::max(x0, 0); x < std::min(x1, im.width); ++x) {
+      const render::Rgb c = im.at(x, y);
+      if (c == kWhite) continue;
+      ++ink.count;
+      ink.left = std::min(ink.left, x);
+      ink.right = std::max(ink.right, x);
+      ink.top = std::min(ink.top, y);
+      ink.bottom = std::max(ink.bottom, y);
+      ink.shades.insert((uint32_t{c.r} << 16) | (uint32_t{c.g} << 8) | c.b);
+    }
+  return ink;
 }
 
 TEST(RenderPng, DecodesToTheRasterizedImage) {
@@ -332,22 +346,102 @@ TEST(RenderPng, DecodesToTheRasterizedImage) {
   EXPECT_EQ(back.height, im.height);
   EXPECT_TRUE(back.rgb == im.rgb);
   // Something was drawn: white background, and dark ink in more than a few pixels.
-  EXPECT_EQ(im.at(0, 0), (render::Rgb{255, 255, 255}));
+  EXPECT_EQ(im.at(0, 0), kWhite);
   size_t inked = 0;
   for (size_t i = 0; i < im.rgb.size(); i += 3) inked += im.rgb[i] + im.rgb[i + 1] + im.rgb[i + 2] < 300;
   EXPECT_GT(inked, 2000u);
+  // ... where the scene puts it: the middle of every bone is inked, and so is each label.
+  for (const render::Group& g : scene.groups) {
+    if (g.cls != "frame") continue;
+    for (const render::Shape& s : g.shapes) {
+      if (s.kind == render::Shape::Kind::kLine) {
+        const int x = static_cast<int>((s.points[0] + s.points[2]) / 2),
+                  y = static_cast<int>((s.points[1] + s.points[3]) / 2);
+        EXPECT_NE(im.at(x, y), kWhite) << "bone at " << x << "," << y;
+      } else if (s.kind == render::Shape::Kind::kText) {
+        const int x = static_cast<int>(s.points[0]), y = static_cast<int>(s.points[1]);
+        EXPECT_GT(ink_in(im, x - 20, y - 12, x + 20, y).count, 20) << "label " << s.text;
+      }
+    }
+  }
 }
 
-TEST(RenderRaster, FontHasEveryPrintableCharacter) {
-  for (char c = ' '; c <= '~'; ++c) {
-    const char* rows = render::glyph_rows(c);
-    ASSERT_NE(rows, nullptr) << c;
-    const size_t n = std::strlen(rows);
-    EXPECT_TRUE(n == 7 * 6 - 1 || n == 9 * 6 - 1) << c;
-    for (size_t i = 0; i < n; ++i) EXPECT_TRUE(i % 6 == 5 ? rows[i] == ' ' : rows[i] == '#' || rows[i] == '.') << c;
+TEST(RenderRaster, ShapesAreAntiAliasedAndWhereTheSceneSays) {
+  Scene scene;
+  scene.width = 200;
+  scene.height = 100;
+  render::Group& g = scene.group("shapes");
+  g.line(10, 10, 190, 60, {214, 39, 40}, 3);  // a slanted line
+  g.circle(40, 80, 8, {31, 111, 209});
+  g.line(100, 90, 190, 90, {43, 43, 43}, 2, 5);  // dashed
+  scene.group("hidden").circle(170, 20, 8, {0, 0, 0});
+  scene.groups.back().hidden = true;
+  const Image im = render::rasterize(scene);
+  // The line's middle is its own colour; its edges are in-between shades (anti-aliasing),
+  // not the two colours alone.
+  EXPECT_EQ(im.at(100, 35), (render::Rgb{214, 39, 40}));
+  EXPECT_GT(ink_in(im, 10, 0, 190, 70).shades.size(), 10u);
+  EXPECT_EQ(im.at(100, 50), kWhite);
+  // The disc: filled at its centre, round (its bounding box's corner is empty), 16 px wide.
+  EXPECT_EQ(im.at(40, 80), (render::Rgb{31, 111, 209}));
+  EXPECT_EQ(im.at(33, 73), kWhite);
+  const Ink disc = ink_in(im, 20, 66, 60, 95);
+  EXPECT_NEAR(disc.right - disc.left + 1, 16, 1);
+  // The dashes: 90 px in dashes and gaps of 5 px (round caps) make several separate runs.
+  int runs = 0;
+  for (int x = 96; x < 196; ++x) runs += im.at(x, 90) != kWhite && im.at(x - 1, 90) == kWhite;
+  EXPECT_GE(runs, 6);
+  EXPECT_LE(runs, 10);
+  // A hidden group is not drawn.
+  EXPECT_EQ(ink_in(im, 150, 0, 200, 30).count, 0);
+}
+
+TEST(RenderRaster, TextIsDrawnInAProportionalFontAtItsAnchor) {
+  const std::string text = "forecast 1000 ms";
+  const float w = render::text_width(text, 16);
+  EXPECT_GT(w, 16 * 0.4f * text.size());  // not a narrow fallback
+  EXPECT_LT(w, 16 * 0.75f * text.size());
+  EXPECT_LT(render::text_width("iiii", 16), render::text_width("MMMM", 16) / 2);  // proportional
+  EXPECT_GT(render::text_width(text, 16, true), w);                               // bold is wider
+  EXPECT_NEAR(render::text_width(text, 32), 2 * w, 2);
+  EXPECT_EQ(render::text_width("", 16), 0.f);
+
+  Scene scene;
+  scene.width = 300;
+  scene.height = 150;
+  render::Group& g = scene.group("text");
+  g.text(20, 40, text, 16, {30, 30, 30});
+  g.text(150, 85, text, 16, {30, 30, 30}, render::Anchor::kMiddle);
+  g.text(280, 130, text, 16, {30, 30, 30}, render::Anchor::kEnd, true);
+  const Image im = render::rasterize(scene);
+  const float bold_w = render::text_width(text, 16, true);
+  const struct {
+    int baseline;
+    float left, width;
+  } lines[] = {{40, 20, w}, {85, 150 - w / 2, w}, {130, 280 - bold_w, bold_w}};
+  for (const auto& l : lines) {
+    const Ink ink = ink_in(im, 0, l.baseline - 20, 300, l.baseline + 6);
+    EXPECT_NEAR(ink.left, l.left, 3) << l.baseline;
+    EXPECT_NEAR(ink.right + 1, l.left + l.width, 3) << l.baseline;
+    // Digits and ascenders stand about 0.73 em above the baseline, and nothing is below it.
+    EXPECT_NEAR(l.baseline - ink.top, 12, 2) << l.baseline;
+    EXPECT_LE(ink.bottom, l.baseline) << l.baseline;
+    EXPECT_GT(ink.shades.size(), 5u) << "anti-aliased glyph edges";
   }
-  EXPECT_EQ(render::glyph_rows('\x7f'), nullptr);
-  EXPECT_EQ(render::text_width("-600", 14), 4 * 12 - 2);
+}
+
+// cairo stops drawing on a context once it is given invalid UTF-8: text is cleaned first,
+// so what follows a Latin-1 file name in a title is still drawn.
+TEST(RenderRaster, InvalidUtf8TextDoesNotStopTheDrawing) {
+  Scene scene;
+  scene.width = 120;
+  scene.height = 60;
+  scene.group("g").text(10, 20, "caf\xe9\x01 \xe2\x82", 14, {30, 30, 30});
+  scene.groups.back().circle(100, 45, 6, {31, 111, 209});
+  const Image im = render::rasterize(scene);
+  EXPECT_GT(ink_in(im, 0, 0, 120, 25).count, 30);
+  EXPECT_EQ(im.at(100, 45), (render::Rgb{31, 111, 209}));
+  EXPECT_EQ(render::text_width("caf\xe9", 14), render::text_width("caf\xef\xbf\xbd", 14));
 }
 
 // ---- GIF ----
@@ -360,121 +454,83 @@ struct GifFile {
   bool loops = false;
 };
 
-uint16_t le16(const std::string& s, size_t at) {
-  return static_cast<uint16_t>(static_cast<uint8_t>(s[at]) | (static_cast<uint8_t>(s[at + 1]) << 8));
-}
-
-// An LZW decoder written from the GIF89a specification, independent of the encoder.
-std::vector<uint8_t> lzw_decode(const std::string& data, int min_size) {
-  const int clear = 1 << min_size, end = clear + 1;
-  std::vector<std::vector<uint8_t>> table;
-  auto reset = [&] {
-    table.assign(static_cast<size_t>(end + 1), {});
-    for (int i = 0; i < clear; ++i) table[static_cast<size_t>(i)] = {static_cast<uint8_t>(i)};
-  };
-  reset();
-  int width = min_size + 1, prev = -1;
-  size_t bitpos = 0;
-  std::vector<uint8_t> out;
-  while (bitpos + static_cast<size_t>(width) <= data.size() * 8) {
-    int code = 0;
-    for (int b = 0; b < width; ++b, ++bitpos)
-      code |= ((static_cast<uint8_t>(data[bitpos / 8]) >> (bitpos % 8)) & 1) << b;
-    if (code == clear) {
-      reset();
-      width = min_size + 1;
-      prev = -1;
-      continue;
-    }
-    if (code == end) return out;
-    std::vector<uint8_t> entry;
-    if (code < static_cast<int>(table.size())) {
-      entry = table[static_cast<size_t>(code)];
-    } else if (code == static_cast<int>(table.size()) && prev >= 0) {
-      entry = table[static_cast<size_t>(prev)];
-      entry.push_back(entry[0]);
-    } else {
-      ADD_FAILURE() << "LZW code " << code << " out of range";
-      return out;
-    }
-    out.insert(out.end(), entry.begin(), entry.end());
-    if (prev >= 0 && table.size() < 4096) {
-      std::vector<uint8_t> added = table[static_cast<size_t>(prev)];
-      added.push_back(entry[0]);
-      table.push_back(std::move(added));
-    }
-    if (static_cast<int>(table.size()) == (1 << width) && width < 12) ++width;
-    prev = code;
-  }
-  ADD_FAILURE() << "LZW data ended without an end code";
-  return out;
-}
-
-GifFile decode_gif(const std::string& gif) {
+// Reads a GIF back with giflib (DGifSlurp); fails the test when giflib cannot.
+GifFile decode_gif(const std::string& bytes) {
   GifFile g;
-  EXPECT_EQ(gif.substr(0, 6), "GIF89a");
-  g.width = le16(gif, 6);
-  g.height = le16(gif, 8);
-  const uint8_t packed = static_cast<uint8_t>(gif[10]);
-  size_t at = 13;
-  if (packed & 0x80) {
-    const int n = 2 << (packed & 7);
-    for (int i = 0; i < n; ++i, at += 3)
-      g.palette.push_back(
-          {static_cast<uint8_t>(gif[at]), static_cast<uint8_t>(gif[at + 1]), static_cast<uint8_t>(gif[at + 2])});
+  EXPECT_EQ(bytes.substr(0, 6), "GIF89a");
+  struct Reader {
+    const std::string& bytes;
+    size_t at = 0;
+  } reader{bytes};
+  int err = 0;
+  GifFileType* gif = DGifOpen(
+      &reader,
+      [](GifFileType* f, GifByteType* out, int n) {
+        auto* r = static_cast<Reader*>(f->UserData);
+        const size_t k = std::min(static_cast<size_t>(n), r->bytes.size() - r->at);
+        std::memcpy(out, r->bytes.data() + r->at, k);
+        r->at += k;
+        return static_cast<int>(k);
+      },
+      &err);
+  if (gif == nullptr) {
+    ADD_FAILURE() << "giflib cannot open the GIF: " << GifErrorString(err);
+    return g;
   }
-  auto sub_blocks = [&]() {
-    std::string data;
-    while (at < gif.size()) {
-      const uint8_t n = static_cast<uint8_t>(gif[at++]);
-      if (n == 0) break;
-      data += gif.substr(at, n);
-      at += n;
+  if (DGifSlurp(gif) != GIF_OK) {
+    ADD_FAILURE() << "giflib cannot read the GIF: " << GifErrorString(gif->Error);
+    DGifCloseFile(gif, &err);
+    return g;
+  }
+  g.width = gif->SWidth;
+  g.height = gif->SHeight;
+  EXPECT_NE(gif->SColorMap, nullptr) << "global colour table";
+  if (gif->SColorMap != nullptr)
+    for (int i = 0; i < gif->SColorMap->ColorCount; ++i) {
+      const GifColorType c = gif->SColorMap->Colors[i];
+      g.palette.push_back({c.Red, c.Green, c.Blue});
     }
-    return data;
-  };
-  while (at < gif.size()) {
-    const uint8_t kind = static_cast<uint8_t>(gif[at++]);
-    if (kind == 0x3B) {
-      EXPECT_EQ(at, gif.size()) << "bytes after the trailer";
-      return g;
-    }
-    if (kind == 0x21) {
-      const uint8_t label = static_cast<uint8_t>(gif[at++]);
-      const std::string data = sub_blocks();
-      if (label == 0xF9) g.delays.push_back(le16(data, 1));
-      if (label == 0xFF && data.substr(0, 11) == "NETSCAPE2.0") g.loops = le16(data, 12) == 0;
-    } else if (kind == 0x2C) {
-      EXPECT_EQ(le16(gif, at + 4), g.width);
-      EXPECT_EQ(le16(gif, at + 6), g.height);
-      EXPECT_EQ(gif[at + 8] & 0x80, 0) << "local colour table";
-      at += 9;
-      const int min_size = gif[at++];
-      g.frames.push_back(lzw_decode(sub_blocks(), min_size));
-      EXPECT_EQ(g.frames.back().size(), static_cast<size_t>(g.width) * g.height);
-    } else {
-      ADD_FAILURE() << "unknown GIF block " << int{kind};
-      return g;
+  for (int i = 0; i < gif->ImageCount; ++i) {
+    const SavedImage& im = gif->SavedImages[i];
+    EXPECT_EQ(im.ImageDesc.Left, 0);
+    EXPECT_EQ(im.ImageDesc.Top, 0);
+    EXPECT_EQ(im.ImageDesc.Width, g.width);
+    EXPECT_EQ(im.ImageDesc.Height, g.height);
+    EXPECT_EQ(im.ImageDesc.ColorMap, nullptr) << "local colour table";
+    g.frames.emplace_back(im.RasterBits, im.RasterBits + static_cast<size_t>(im.ImageDesc.Width) * im.ImageDesc.Height);
+    GraphicsControlBlock gcb;
+    EXPECT_EQ(DGifSavedExtensionToGCB(gif, i, &gcb), GIF_OK) << "frame " << i << " has no delay";
+    g.delays.push_back(gcb.DelayTime);
+    // The NETSCAPE2.0 block before the first frame, its sub-block: 1, then loop count 0.
+    for (int e = 0; i == 0 && e + 1 < im.ExtensionBlockCount; ++e) {
+      const ExtensionBlock& app = im.ExtensionBlocks[e];
+      const ExtensionBlock& sub = im.ExtensionBlocks[e + 1];
+      if (app.Function == APPLICATION_EXT_FUNC_CODE && app.ByteCount == 11 &&
+          std::memcmp(app.Bytes, "NETSCAPE2.0", 11) == 0 && sub.Function == CONTINUE_EXT_FUNC_CODE &&
+          sub.ByteCount == 3)
+        g.loops = sub.Bytes[0] == 1 && sub.Bytes[1] == 0 && sub.Bytes[2] == 0;
     }
   }
-  ADD_FAILURE() << "no GIF trailer";
+  DGifCloseFile(gif, &err);
   return g;
 }
 
-TEST(RenderGif, ExactColoursRoundTripAndTheTableResets) {
-  // Noise in 200 colours: more than 4096 LZW codes, so the encoder must clear its table.
+TEST(RenderGif, ExactColoursRoundTrip) {
+  // Noise in 200 colours: far more than 4096 LZW codes, so the table fills and restarts.
   std::mt19937 rng(3);
+  std::vector<render::Rgb> palette;
+  for (int c = 0; c < 200; ++c)
+    palette.push_back({static_cast<uint8_t>(c), static_cast<uint8_t>(255 - c), static_cast<uint8_t>(c / 2)});
   std::vector<Image> frames(2);
   for (Image& im : frames) {
     im.width = 150;
     im.height = 101;
     for (int i = 0; i < im.width * im.height; ++i) {
-      const int c = static_cast<int>(rng() % 200);
-      im.rgb.insert(im.rgb.end(),
-                    {static_cast<uint8_t>(c), static_cast<uint8_t>(255 - c), static_cast<uint8_t>(c / 2)});
+      const render::Rgb c = palette[rng() % 200];
+      im.rgb.insert(im.rgb.end(), {c.r, c.g, c.b});
     }
   }
-  const GifFile g = decode_gif(render::encode_gif(frames, {7, 9}));
+  const GifFile g = decode_gif(render::encode_gif(frames, {7, 9}, palette));
   EXPECT_EQ(g.width, 150);
   EXPECT_EQ(g.height, 101);
   EXPECT_TRUE(g.loops);
@@ -486,6 +542,25 @@ TEST(RenderGif, ExactColoursRoundTripAndTheTableResets) {
       ASSERT_EQ(c, frames[f].at(static_cast<int>(i % 150), static_cast<int>(i / 150)))
           << "frame " << f << " pixel " << i;
     }
+  EXPECT_THROW(render::encode_gif(frames, {7}, palette), Error);
+  EXPECT_THROW(render::encode_gif(frames, {7, 9}, {}), Error);
+}
+
+TEST(RenderGif, PaletteBlendsEachColourOverTheBackground) {
+  const render::Rgb red{214, 39, 40}, blue{31, 111, 209};
+  const std::vector<render::Rgb> p = render::blend_palette(kWhite, {red, blue, red, kWhite});
+  ASSERT_EQ(p.size(), 1u + 2 * 32);  // white, then 32 strengths of each (duplicates once)
+  EXPECT_EQ(p[0], kWhite);
+  EXPECT_EQ(p[32], red);
+  EXPECT_EQ(p[64], blue);
+  EXPECT_EQ(p[16], (render::Rgb{235, 147, 148}));  // red at half strength
+  std::vector<render::Rgb> many;
+  for (int c = 0; c < 10; ++c) many.push_back({static_cast<uint8_t>(20 * c), 0, 0});
+  const std::vector<render::Rgb> p10 = render::blend_palette(kWhite, many);
+  EXPECT_EQ(p10.size(), 1u + 10 * 25);
+  for (const render::Rgb& c : many) EXPECT_NE(std::find(p10.begin(), p10.end(), c), p10.end());
+  for (int c = 0; c < 300; ++c) many.push_back({static_cast<uint8_t>(c), static_cast<uint8_t>(c / 2), 7});
+  EXPECT_LE(render::blend_palette(kWhite, many).size(), 256u);
 }
 
 TEST(RenderGif, AnimationHasAFramePerTimeStep) {

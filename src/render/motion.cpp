@@ -132,7 +132,7 @@ void draw_figure(Group& g, const Skeleton& sk, const View& v, float cx, float ro
 }
 
 // The title in the large font when it fits the figure's width, else in the small one.
-float title_size(const std::string& title, float width) { return text_width(title, 16) <= width ? 16.f : 10.f; }
+float title_size(const std::string& title, float width) { return text_width(title, 16, true) <= width ? 16.f : 10.f; }
 
 std::string ms_label(int ms) { return std::to_string(ms); }
 
@@ -306,16 +306,23 @@ Animation make_animation(const MotionClip& clip, int seed_frames, float figure_h
 std::string animation_gif(const Animation& a) {
   std::vector<Image> frames;
   std::vector<int> delays;
+  std::vector<Rgb> colours;  // every colour drawn, for the palette
+  auto add_colours = [&](const Group& g) {
+    for (const Shape& sh : g.shapes)
+      if (std::find(colours.begin(), colours.end(), sh.color) == colours.end()) colours.push_back(sh.color);
+  };
+  for (const Group& g : a.base.groups) add_colours(g);
   Scene s = a.base;
   s.groups.emplace_back();
   for (size_t i = 0; i < a.frames.size(); ++i) {
+    add_colours(a.frames[i]);
     s.groups.back() = a.frames[i];
     s.groups.back().hidden = false;
     frames.push_back(rasterize(s));
     // GIF delays are hundredths of a second; hold the last frame a second before looping.
     delays.push_back(i + 1 == a.frames.size() ? 100 : std::max(1, (a.frame_ms + 5) / 10));
   }
-  return encode_gif(frames, delays);
+  return encode_gif(frames, delays, blend_palette(a.base.background, colours));
 }
 
 std::string animation_html(const Animation& a, const std::string& title) {

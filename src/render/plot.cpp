@@ -56,7 +56,7 @@ Scene plot_grid(const std::vector<Panel>& panels, const PlotGrid& o) {
   scene.height = static_cast<int>(std::ceil(header + rows * cell_h + pad));
   {
     Group& head = scene.group("header");
-    head.text(pad, pad + 14, o.title, text_width(o.title, 16) <= scene.width - 2 * pad ? 16.f : 10.f, kInk,
+    head.text(pad, pad + 14, o.title, text_width(o.title, 16, true) <= scene.width - 2 * pad ? 16.f : 10.f, kInk,
               Anchor::kStart, true);
     float x = pad;
     for (const Series& s : panels[0].series) {

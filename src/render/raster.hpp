@@ -1,4 +1,5 @@
-// Scene -> pixels, and the image file formats. Library-internal.
+// Scene -> pixels with cairo (cairo.cpp), and the raster file formats: PNG through cairo,
+// animated GIF through giflib (gif.cpp). Library-internal.
 #pragma once
 
 #include <cstdint>
@@ -18,23 +19,26 @@ struct Image {
   }
 };
 
-// Anti-aliased strokes and discs (coverage from the distance to the shape); text in a
-// built-in 5x7 pixel font scaled to whole pixels, so labels are crisp and need no font files.
+// The scene as the SVG draws it: anti-aliased strokes with round caps and joins, filled
+// circles, text in DejaVu Sans (found through fontconfig) at the shapes' pixel sizes.
+// Hidden groups are skipped. Throws Error when cairo cannot draw (out of memory).
 Image rasterize(const Scene& scene);
 
-// Width in pixels of `text` as rasterize() draws it at `size`; for layout.
-float text_width(const std::string& text, float size);
+// Advance width in pixels of `text` as rasterize() draws it at `size`; for layout.
+float text_width(const std::string& text, float size, bool bold = false);
 
-// PNG, 8-bit RGB, zlib-compressed.
+// PNG, 8-bit RGB.
 std::string encode_png(const Image& image);
 
-// Animated GIF89a that loops forever: every frame the same size, one global palette of at
-// most 256 colours built from the frames (anti-aliased edges snap to the nearest entry).
-// delays_cs[i]: how long frame i shows, in hundredths of a second.
-std::string encode_gif(const std::vector<Image>& frames, const std::vector<int>& delays_cs);
+// A GIF palette for frames drawn in `colours` over `background`: each colour blended over
+// the background at evenly spaced strengths (gif.cpp says why). At most 256 entries; the
+// background and every colour itself are among them.
+std::vector<Rgb> blend_palette(Rgb background, const std::vector<Rgb>& colours);
 
-// The 5x7 font's glyph for `c` as rows of '#'/'.', 7 rows (9 with a descender); nullptr
-// when the font has no glyph (rasterize() draws a box there).
-const char* glyph_rows(char c);
+// Animated GIF89a that loops forever: every frame the same size, one global `palette` (at
+// most 256 colours), each pixel the nearest entry. delays_cs[i]: how long frame i shows,
+// in hundredths of a second.
+std::string encode_gif(const std::vector<Image>& frames, const std::vector<int>& delays_cs,
+                       const std::vector<Rgb>& palette);
 
 }  // namespace convmotion::render

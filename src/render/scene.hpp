@@ -1,5 +1,5 @@
 // A 2D drawing as a list of shapes in pixel coordinates (y down), with two back ends: SVG
-// text (svg.cpp) and an anti-aliased raster (raster.cpp, then png.cpp / gif.cpp). Figures
+// text (svg.cpp) and pixels drawn with cairo (cairo.cpp, raster.hpp: PNG and GIF). Figures
 // (skeleton strips, animations, error plots) build a Scene and never touch a back end.
 // Library-internal.
 #pragma once
@@ -28,7 +28,7 @@ struct Shape {
   float width = 1.f;   // stroke width (lines, polylines)
   float dash = 0.f;    // dash and gap length, 0 = solid (lines, polylines)
   float radius = 0.f;  // circle, filled
-  float size = 12.f;   // text: font size in px (the raster font is ~0.75 size tall)
+  float size = 12.f;   // text: font size in px (the em size, as SVG's font-size)
   Anchor anchor = Anchor::kStart;
   bool bold = false;
   std::string text;
