@@ -21,9 +21,14 @@ jobs=${JOBS:-$(nproc)}
 bash scripts/install-deps.sh
 
 common=(-G Ninja -DCMAKE_C_COMPILER=gcc -DCMAKE_CXX_COMPILER=g++ -DCMAKE_BUILD_TYPE=RelWithDebInfo
-        -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g")
+        -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1")
+# -g1 (line tables) is all a sanitizer's stack trace needs, and builds faster than -g.
 # Warnings are not errors here: -O1 with instrumentation makes GCC's flow-based warnings
 # (maybe-uninitialized, stringop-*) report false positives; the main build keeps -Werror.
+
+# Tests that only run code the rest of the suite runs too, over whole datasets: minutes each
+# under ASan for no path of their own (the plain run of scripts/test.sh keeps them).
+slow_on_real_data='ShippedModelEqualsItsCommittedPythonEvaluation|RealDataIsWithinTheThreshold|NoFrameOfTheCmuDataReachesTheThreshold|FromPositionsIsAThirdPredictor|ALongForecastWarnsWhereItLeftTheTrainingData'
 
 echo "sanitize: ASan + UBSan build of the whole suite ($asan)"
 flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -D_GLIBCXX_ASSERTIONS"
@@ -35,7 +40,7 @@ cmake --build "$asan" -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1 \
 LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0 \
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir "$asan" --output-on-failure -j "$jobs" --timeout 600
+  ctest --test-dir "$asan" --output-on-failure -j "$jobs" --timeout 600 -E "$slow_on_real_data"
 
 echo "sanitize: TSan build of test_threads ($tsan)"
 cmake -S . -B "$tsan" "${common[@]}" -DCMAKE_CXX_FLAGS="-fsanitize=thread -fno-omit-frame-pointer" \
