@@ -1,6 +1,7 @@
 // motionpred predict: seed CSV(s) in, forecast CSV(s) out.
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <set>
@@ -158,7 +159,8 @@ void report_error(const std::string& input, const convmotion::Config& cfg, const
     std::string out;
     for (int f = 0; f < frames; ++f) {
       const int ms = (f + 1) * cfg.frame_ms;
-      if (f + 1 != frames && ms != 80 && ms != 160 && ms != 320 && ms != 400 && ms != 560 && ms != 1000) continue;
+      const std::vector<int>& reported = convmotion::eval::reported_ms();
+      if (f + 1 != frames && std::find(reported.begin(), reported.end(), ms) == reported.end()) continue;
       char cell[48];
       std::snprintf(cell, sizeof cell, " %d ms %.3f%s", ms, e[static_cast<size_t>(f)], f + 1 == frames ? "" : ",");
       out += cell;
