@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cfloat>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "convmotion/convmotion.hpp"
@@ -564,7 +565,8 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
       for (int k = 0; k < 3; ++k) {
         const size_t d = static_cast<size_t>(3 + 3 * j + k);
         const double z = e[k] / scale - st.prior_mean[d];
-        c += st.prior_weight[d] * z * z;
+        // A held dim weighs as if its spread were 0.01: the twist that comes nearest it.
+        c += (std::isinf(st.prior_weight[d]) ? 1e4 : st.prior_weight[d]) * z * z;
       }
       return c;
     };
@@ -611,6 +613,22 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
         for (int k = 0; k < 3; ++k) global[9 * q + 3 * k + i] = m(i, k);
       rotation_to_expmap((parent.transpose() * m).transpose(), prev_turn, out + 3 + 3 * q);
       for (int c = 0; c < 3; ++c) out[3 + 3 * q + c] /= scale;
+      // Dims the prior holds (a model's forecasts keep them at the mean) are set there, and the
+      // children are solved below the rotation that gives: what the model will make of the
+      // pose is what the rest of the solve fits.
+      if (prior && q > 0) {
+        bool pinned = false;
+        for (int c = 0; c < 3; ++c)
+          if (std::isinf(st.prior_weight[3 + 3 * q + c]))
+            out[3 + 3 * q + c] = st.prior_mean[3 + 3 * q + c], pinned = true;
+        if (pinned) {
+          double l[9];
+          expmap_to_rotation(out + 3 + 3 * q, l);
+          const Mat3 mp = parent * column_form(l);
+          for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) global[9 * q + 3 * k + i] = mp(i, k);
+        }
+      }
     }
     if (!delta) {
       for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(root_mm[c] / sk.root_mm);
@@ -656,9 +674,8 @@ PositionsInState positions_in_state(const Model& model) {
   PositionsInState st;
   st.previous = norm.mean;
   st.prior_mean = norm.mean;
-  // A dim the model does not read is one its forecasts hold at the mean: keep it there (as
-  // if its spread were 0.01).
-  st.prior_weight.assign(norm.mean.size(), 1e4f);
+  // A dim the model does not read is one its forecasts hold at the mean: held there.
+  st.prior_weight.assign(norm.mean.size(), std::numeric_limits<float>::infinity());
   for (size_t k = 0; k < norm.dims.size(); ++k)
     st.prior_weight[norm.dims[k]] = 1.f / (norm.used_std[k] * norm.used_std[k]);
   return st;

@@ -640,9 +640,12 @@ TEST(CmuEvaluation, FromPositionsIsAThirdPredictorWithTheDocumentedFigures) {
   const json got = json::parse(ev::format_json(report));
   EXPECT_EQ(got["average_5"]["model_mpjpe"], plain["average_5"]["model_mpjpe"]);
   const json& from = got["average_5"]["from_positions_mpjpe"];
-  EXPECT_NEAR(from["80"].get<double>(), 37.757, 0.01);
-  EXPECT_NEAR(from["400"].get<double>(), 82.905, 0.01);
-  EXPECT_NEAR(from["1000"].get<double>(), 124.109, 0.01);
+  EXPECT_NEAR(from["80"].get<double>(), 19.698, 0.01);
+  EXPECT_NEAR(from["400"].get<double>(), 72.284, 0.01);
+  EXPECT_NEAR(from["1000"].get<double>(), 113.680, 0.01);
+  // The target: within 10 % of the forecast from the true angles at every horizon.
+  for (const auto& [ms, value] : from.items())
+    EXPECT_LT(value.get<double>(), 1.1 * got["average_5"]["model_mpjpe"][ms].get<double>()) << ms << " ms";
 }
 
 TEST(CmuEvaluation, DivergingForecastIsAnErrorNotANumberInTheTable) {

@@ -122,10 +122,12 @@ struct PositionsInState {
   // model's Model::mean_pose()): what positions cannot show starts from it instead of from
   // the zero pose. Empty: the zero pose.
   std::vector<float> previous;
-  // Optional, raw_dim floats each: the training data's mean pose and, per dim, 1 / variance
-  // (large for a dim the model does not read: its forecasts hold that dim at the mean). Given, a twist that positions
-  // cannot show is chosen where the joint's rotation (and its child's) lies nearest that data, instead of being carried
-  // from the previous frame: a model forecasts better from poses like those it was trained on.
+  // Optional, raw_dim floats each: the training data's mean pose and, per dim, 1 / variance,
+  // or +infinity for a dim held at the mean (one a model does not read: its forecasts keep
+  // it at the mean). Given, a twist that positions cannot show is chosen where the joint's
+  // rotation (and its child's) lies nearest that data, instead of being carried from the
+  // previous frame, and a held dim is set to the mean with the joints below solved from
+  // there: a model forecasts better from poses like those it was trained on.
   // positions_in_state(model) fills both and `previous`.
   std::vector<float> prior_mean, prior_weight;
   RootState root;  // kDelta: the root's world pose at the last solved frame
