@@ -552,11 +552,10 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
       }
       return g;
     };
-    // Whether joint j, held as `ref`, has a twist its bones leave open: one direct direction
-    // and no indirect bones to settle it.
+    // Whether joint j, held as `ref`, has a twist its own bones leave open: one direct
+    // direction.
     const auto twistable = [&](int j, const Mat3& ref) {
-      return !direct[j].empty() && indirect[j].empty() &&
-             single_direction(direct[j], [&](int k) { return bone(j, ref, k); });
+      return !direct[j].empty() && single_direction(direct[j], [&](int k) { return bone(j, ref, k); });
     };
     // Squared distance of joint j's exp-map e (in raw units x scale) from the prior's mean,
     // in units of its spread.
@@ -585,9 +584,10 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
       expmap_to_rotation(prev_turn, prev_local);
       const Mat3 reference = parent * column_form(prev_local);
       Mat3 g = solve_joint(q, reference);
-      // A twist the bones leave open: with a prior, where this joint's rotation and its
-      // child's (swung onto its own bones) lie nearest the training data, instead of the
-      // previous frame's.
+      // A twist its own bones leave open: with a prior, where this joint's rotation and its
+      // children's (each swung onto its own bones) lie nearest the training data, instead of
+      // the previous frame's or the one the bones of a child sitting on it suggest. How a turn
+      // is shared between the Human3.6M hips and spine is thereby the data's likeliest.
       if (prior && twistable(q, reference)) {
         const Vec3 axis = observed(direct[q].front()).normalized();
         const auto cost = [&](double theta) {
@@ -595,7 +595,8 @@ void raw_from_positions(const Skeleton& sk, const float* xyz_mm, int frames, dou
           float e[3];
           rotation_to_expmap((parent.transpose() * mq).transpose(), prev_turn, e);
           double c = prior_cost(q, e, scale);
-          for (int k : direct[q]) {
+          for (int k = q + 1; k < n; ++k) {
+            if (sk.parents[k] != q) continue;
             double l[9];
             expmap_to_rotation(st.previous.data() + 3 + 3 * k, l);
             const Mat3 ref_k = mq * column_form(l);
