@@ -28,9 +28,11 @@ void run_convert(const ConvertOptions& o) {
     // Joint positions (mm, world frame) -> raw poses: the inverse of --to positions.
     const convmotion::PoseFile in = convmotion::read_pose_file(o.input, 3 * sk.joints, o.every);
     std::vector<float> raw(static_cast<size_t>(in.frames) * sk.raw_dim);
-    convmotion::PositionsInState state = convmotion::positions_in_state(*model);
+    // The exact inverse (every joint back within 1e-3 mm), without the model's prior: that
+    // holds the dims the model does not read at their mean, for forecasts (predict
+    // --input-format positions), at the cost of placing some joints a little off.
     try {
-      convmotion::raw_from_positions(sk, in.values.data(), in.frames, frame_ms, raw.data(), nullptr, &state);
+      convmotion::raw_from_positions(sk, in.values.data(), in.frames, frame_ms, raw.data());
     } catch (const convmotion::Error& e) {
       throw convmotion::Error(o.input + ": " + e.what());
     }
