@@ -25,20 +25,20 @@ endif()
 # The library's sources, compiled once and linked into both the static and the shared
 # library. Append new library sources here.
 set(CONVMOTION_SOURCES
-  src/safetensors.cpp
-  src/model.cpp
-  src/forecaster.cpp
-  src/streaming.cpp
-  src/incremental.cpp
-  src/reference_forward.cpp
-  src/thread_pool.cpp
-  src/csv.cpp
-  src/pose_file.cpp
-  src/data_dir.cpp
-  src/evaluation.cpp
-  src/c_api.cpp
-  src/kinematics.cpp
-  src/joint_error.cpp
+  src/engine/model.cpp
+  src/engine/engine.cpp
+  src/engine/forecaster.cpp
+  src/engine/streaming.cpp
+  src/engine/thread_pool.cpp
+  src/engine/reference_forward.cpp
+  src/io/safetensors.cpp
+  src/io/csv.cpp
+  src/io/pose_file.cpp
+  src/io/data_dir.cpp
+  src/eval/evaluation.cpp
+  src/eval/joint_error.cpp
+  src/kinematics/kinematics.cpp
+  src/c_api/c_api.cpp
   src/kernels/im2col.cpp
   src/kernels/gemm.cpp
   src/kernels/gemm_f64.cpp
@@ -93,7 +93,7 @@ target_link_libraries(convmotion_objects PRIVATE PkgConfig::OPENBLAS PkgConfig::
                                                  Threads::Threads convmotion_warnings)
 target_compile_definitions(convmotion_objects PRIVATE CONVMOTION_VERSION="${PROJECT_VERSION}")
 
-# The skeletons for forward kinematics (src/kinematics.cpp) are data: data/skeletons.json,
+# The skeletons for forward kinematics (src/kinematics/kinematics.cpp) are data: data/skeletons.json,
 # compiled in as a string so the library reads no file at run time.
 file(READ ${PROJECT_SOURCE_DIR}/data/skeletons.json CONVMOTION_SKELETONS_JSON)
 file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/skeletons_json.hpp
@@ -110,7 +110,7 @@ else()
 endif()
 include(GNUInstallDirs)
 # data_dir()'s last resort: where cmake --install puts share/convmotion by default.
-set_property(SOURCE src/data_dir.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+set_property(SOURCE src/io/data_dir.cpp APPEND PROPERTY COMPILE_DEFINITIONS
              CONVMOTION_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/convmotion")
 add_library(convmotion STATIC $<TARGET_OBJECTS:convmotion_objects>)
 add_library(convmotion_shared SHARED $<TARGET_OBJECTS:convmotion_objects>)

@@ -40,12 +40,12 @@
 #include <vector>
 
 #include "convmotion/convmotion.hpp"
-#include "incremental.hpp"
+#include "engine/engine.hpp"
+#include "engine/model_impl.hpp"
+#include "engine/thread_pool.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
-#include "model_impl.hpp"
 #include "testing.hpp"
-#include "thread_pool.hpp"
 
 namespace {
 

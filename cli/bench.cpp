@@ -12,9 +12,9 @@
 
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
-#include "csv.hpp"
+#include "engine/model_impl.hpp"
+#include "io/csv.hpp"
 #include "kernels/packed_gemm.hpp"
-#include "model_impl.hpp"
 
 namespace motionpred {
 namespace {

@@ -6,7 +6,7 @@
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
 
 namespace motionpred {
 namespace {

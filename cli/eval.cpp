@@ -5,7 +5,7 @@
 
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
-#include "evaluation.hpp"
+#include "eval/evaluation.hpp"
 #include "render/figure.hpp"
 #include "render/plot.hpp"
 

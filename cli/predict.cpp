@@ -8,8 +8,8 @@
 #include "cli.hpp"
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
-#include "csv.hpp"
-#include "evaluation.hpp"
+#include "eval/evaluation.hpp"
+#include "io/csv.hpp"
 
 namespace motionpred {
 namespace {

@@ -15,7 +15,7 @@
 
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;

@@ -4,7 +4,7 @@
 #      libstdc++'s assertions: bounds-checked operator[]), run through ctest, fuzz corpus
 #      and regression replays included;
 #   2. tests/test_threads.cpp built with ThreadSanitizer: 8 threads sharing one Model; and
-#      the WorkerPool and thread-count tests of tests/test_incremental.cpp (claims, stealing).
+#      the WorkerPool and thread-count tests of tests/test_engine.cpp (claims, stealing).
 # Any report stops the run (-fno-sanitize-recover=all, halt_on_error) and fails the script.
 # Usage: scripts/sanitize.sh [asan build dir, default build-asan] [tsan build dir, default build-tsan]
 #
@@ -39,8 +39,8 @@ echo "sanitize: TSan build of test_threads ($tsan)"
 cmake -S . -B "$tsan" "${common[@]}" -DCMAKE_CXX_FLAGS="-fsanitize=thread -fno-omit-frame-pointer" \
   -DCMAKE_C_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
   -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=thread" -DCONVMOTION_BUILD_CLI=OFF >/dev/null
-cmake --build "$tsan" -j "$jobs" --target test_threads test_incremental
+cmake --build "$tsan" -j "$jobs" --target test_threads test_engine
 OPENBLAS_NUM_THREADS=1 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1" "$tsan/tests/test_threads"
-OPENBLAS_NUM_THREADS=1 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1" "$tsan/tests/test_incremental" \
-  --gtest_filter="WorkerPool.*:Incremental.ResultsDoNotDependOnTheThreadCount:Incremental.SplittingGemmColumnsOverThreadsChangesNothing"
+OPENBLAS_NUM_THREADS=1 TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1" "$tsan/tests/test_engine" \
+  --gtest_filter="WorkerPool.*:Engine.ResultsDoNotDependOnTheThreadCount:Engine.SplittingGemmColumnsOverThreadsChangesNothing"
 echo "sanitize: all green"

@@ -19,7 +19,7 @@ endfunction()
 convmotion_test(test_kernels test_kernels.cpp)
 convmotion_test(test_loader test_loader.cpp)
 convmotion_test(test_parity test_parity.cpp)
-convmotion_test(test_incremental test_incremental.cpp)
+convmotion_test(test_engine test_engine.cpp)
 convmotion_test(test_csv test_csv.cpp)
 target_link_libraries(test_csv PRIVATE PkgConfig::ZLIB)  # writes the gzip files it reads
 # Eight threads sharing one Model (scripts/sanitize.sh also runs it under TSan).

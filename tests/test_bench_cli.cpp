@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "csv.hpp"
+#include "io/csv.hpp"
 #include "testing.hpp"
 
 namespace convmotion::testing {

@@ -10,9 +10,9 @@
 
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
+#include "io/safetensors.hpp"
 #include "kernels/packed_gemm.hpp"
-#include "safetensors.hpp"
 #include "testing.hpp"
 
 namespace convmotion {

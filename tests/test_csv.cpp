@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "convmotion/convmotion.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
 #include "testing.hpp"
 
 namespace convmotion {

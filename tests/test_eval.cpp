@@ -15,7 +15,7 @@
 #include <sstream>
 
 #include "convmotion/convmotion.hpp"
-#include "evaluation.hpp"
+#include "eval/evaluation.hpp"
 #include "testing.hpp"
 
 namespace {

@@ -7,8 +7,8 @@
 
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
-#include "evaluation.hpp"
-#include "joint_error.hpp"
+#include "eval/evaluation.hpp"
+#include "eval/joint_error.hpp"
 
 namespace convmotion::eval {
 namespace {

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "aligned.hpp"
+#include "engine/aligned.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
 #include "testing.hpp"

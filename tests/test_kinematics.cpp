@@ -13,7 +13,7 @@
 
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
 
 namespace convmotion {
 namespace {

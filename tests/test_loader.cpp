@@ -12,7 +12,7 @@
 #include <new>
 
 #include "convmotion/convmotion.hpp"
-#include "safetensors.hpp"
+#include "io/safetensors.hpp"
 #include "testing.hpp"
 
 // Counting global allocator: lets a test assert how much a rejected load allocated, which is

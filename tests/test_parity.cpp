@@ -5,8 +5,8 @@
 #include <cstdio>
 
 #include "convmotion/convmotion.hpp"
-#include "incremental.hpp"
-#include "safetensors.hpp"
+#include "engine/engine.hpp"
+#include "io/safetensors.hpp"
 #include "testing.hpp"
 
 extern "C" int openblas_get_num_threads(void);

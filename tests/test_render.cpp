@@ -16,7 +16,7 @@
 
 #include "convmotion/convmotion.hpp"
 #include "convmotion/kinematics.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
 #include "render/figure.hpp"
 #include "render/motion.hpp"
 #include "render/plot.hpp"

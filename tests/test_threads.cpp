@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "convmotion/convmotion.hpp"
-#include "safetensors.hpp"
+#include "io/safetensors.hpp"
 
 namespace convmotion {
 namespace {

@@ -13,8 +13,8 @@
 #include <stdexcept>
 
 #include "convmotion/convmotion.hpp"
+#include "engine/model_impl.hpp"
 #include "kernels/kernels.hpp"
-#include "model_impl.hpp"
 
 namespace convmotion::testing {
 

@@ -87,7 +87,7 @@ class CONVMOTION_API Model {
   // filling what an input cannot show (PositionsInState::previous).
   const std::vector<float>& mean_pose() const;
 
-  // Internal (src/model_impl.hpp: the packed weights the engine reads); not part of the
+  // Internal (src/engine/model_impl.hpp: the packed weights the engine reads); not part of the
   // API. Use load().
   struct Impl;
   const Impl& impl() const { return *impl_; }

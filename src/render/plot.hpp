@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluation.hpp"
+#include "eval/evaluation.hpp"
 #include "render/scene.hpp"
 
 namespace convmotion::render {

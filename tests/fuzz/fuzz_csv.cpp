@@ -9,7 +9,7 @@
 #include <string_view>
 
 #include "convmotion/convmotion.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
 
 namespace {
 void fail(const char* what) {

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "convmotion/convmotion.hpp"
+#include "io/safetensors.hpp"
 #include "kernels/kernels.hpp"
-#include "safetensors.hpp"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "convmotion/kinematics.hpp"
-#include "evaluation.hpp"
+#include "eval/evaluation.hpp"
 
 namespace convmotion::eval {
 

@@ -1,4 +1,4 @@
-#include "joint_error.hpp"
+#include "eval/joint_error.hpp"
 
 #include <cmath>
 #include <string>

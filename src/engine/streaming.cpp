@@ -1,7 +1,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "incremental.hpp"
+#include "engine/engine.hpp"
 #include "kernels/kernels.hpp"
 
 namespace convmotion {

@@ -11,10 +11,10 @@
 #include <cstring>
 
 #include "convmotion/convmotion.hpp"
-#include "incremental.hpp"
-#include "safetensors.hpp"
+#include "engine/engine.hpp"
+#include "engine/thread_pool.hpp"
+#include "io/safetensors.hpp"
 #include "testing.hpp"
-#include "thread_pool.hpp"
 
 namespace convmotion {
 namespace {
@@ -75,7 +75,7 @@ void expect_engine_equals_reference(const std::shared_ptr<const Model>& model, i
   }
 }
 
-TEST(Incremental, EqualsPlainPathOnEveryFixtureUpToHorizon100) {
+TEST(Engine, EqualsPlainPathOnEveryFixtureUpToHorizon100) {
   for (const char* name : {"valid_d45", "same_d24", "same_odd", "valid_odd"}) {
     const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/" + name + ".safetensors");
     const SafetensorsFile cases =
@@ -89,11 +89,11 @@ TEST(Incremental, EqualsPlainPathOnEveryFixtureUpToHorizon100) {
       worst = std::max(worst, err);
       EXPECT_LT(err, 1e-5) << name << " horizon " << h;
     }
-    std::printf("[ incremental ] %s: worst relative difference to the plain path: %.3g\n", name, worst);
+    std::printf("[ engine ] %s: worst relative difference to the plain path: %.3g\n", name, worst);
   }
 }
 
-TEST(Incremental, EqualsPlainPathForOtherGeometries) {
+TEST(Engine, EqualsPlainPathForOtherGeometries) {
   testing::TempDir dir;
   struct Case {
     const char* what;
@@ -129,7 +129,7 @@ TEST(Incremental, EqualsPlainPathForOtherGeometries) {
   }
 }
 
-TEST(Incremental, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
+TEST(Engine, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
   testing::TempDir dir;
   nlohmann::json config = testing::small_config(false);  // 10 features, hidden 8
   config["decoder_hidden"] = 6;
@@ -172,7 +172,7 @@ void expect_long_fold_matches_layers(const Model::Impl& m, const char* what) {
   }
 }
 
-TEST(Incremental, FoldsLongFcIntoDecoderFc1WithEveryBiasOnlyWhereThatSavesWork) {
+TEST(Engine, FoldsLongFcIntoDecoderFc1WithEveryBiasOnlyWhereThatSavesWork) {
   testing::TempDir dir;
   // small_config: 30 long and 10 short features, hidden 8, 2 classes. A fold saves work when
   // features x dec < features x (hidden [+ classes]) + hidden x dec.
@@ -197,7 +197,7 @@ TEST(Incremental, FoldsLongFcIntoDecoderFc1WithEveryBiasOnlyWhereThatSavesWork) 
   EXPECT_EQ(neither->impl().long_fc1.in, 0);
 }
 
-TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
+TEST(Engine, ReusesConvRowsOnTheCmuGeometry) {
   // CMU-shaped geometry (D = 70, valid, 50/49/20) with few channels: the engine must compute
   // far fewer conv rows than encoding every window.
   testing::TempDir dir;
@@ -210,13 +210,13 @@ TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
   engine.forecast(seeds.data(), 1, 25, out.data());
   // Plain: long 24 + 12 + 6 rows, short 25 x (10 + 5 + 2) rows.
   const int64_t plain = 42 + 25 * 17;
-  std::printf("[ incremental ] CMU geometry, 25 frames: %lld conv rows computed vs %lld plain\n",
+  std::printf("[ engine ] CMU geometry, 25 frames: %lld conv rows computed vs %lld plain\n",
               static_cast<long long>(engine.rows_computed()), static_cast<long long>(plain));
   EXPECT_LT(engine.rows_computed(), plain / 3);
   // Multiply-adds follow the rows: a little over half of the naive count here.
   const double executed = static_cast<double>(engine.multiply_adds()),
                naive = static_cast<double>(model->multiply_adds(25));
-  std::printf("[ incremental ] multiply-adds executed %.0f vs naive %.0f (%.0f%%)\n", executed, naive,
+  std::printf("[ engine ] multiply-adds executed %.0f vs naive %.0f (%.0f%%)\n", executed, naive,
               100 * executed / naive);
   EXPECT_LT(executed, 0.7 * naive);
   EXPECT_GT(executed, 0.2 * naive);
@@ -270,7 +270,7 @@ TEST(WhatTheNetworkSees, CmuGeometryNeverReadsTheLastThreeDimsAndReadsFrame48Fro
   EXPECT_NE(frame_of(forecaster.forecast(frame47, 1, horizon), 0), frame_of(base, 0));
 }
 
-TEST(Incremental, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
+TEST(Engine, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
   // CMU-sized channels: one sequence's new long-encoder rows take ~280 KiB, so a batch is
   // encoded one or two sequences at a time (kSequenceGroupBytes); the results must be the
   // single-sequence ones, bit for bit.
@@ -291,7 +291,7 @@ TEST(Incremental, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
   }
 }
 
-TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
+TEST(Engine, ResultsDoNotDependOnTheThreadCount) {
   const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/valid_d45.safetensors");
   const int batch = 7;
   const std::vector<float> seeds = smooth_seeds(*model, batch, 9);
@@ -305,7 +305,7 @@ TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(small.forecast(seeds, batch, 30), want);
 }
 
-TEST(Incremental, SplittingGemmColumnsOverThreadsChangesNothing) {
+TEST(Engine, SplittingGemmColumnsOverThreadsChangesNothing) {
   // Batch 1 with two threads takes the column-split path; the GEMMs must be big enough for it.
   testing::TempDir dir;
   nlohmann::json config = cmu_geometry_config();
@@ -343,7 +343,7 @@ TEST(WorkerPool, RunsEveryPartOnceEvenRightAfterStarting) {
 // bytes() (and so bytes_for, which tests elsewhere pin to it) is what the heap really gives
 // the engine: with one-float rows (time strides of 64) the rings' keys outweigh their data,
 // which a count of the data alone missed by 3x.
-TEST(Incremental, ScratchCountIsWhatTheHeapGives) {
+TEST(Engine, ScratchCountIsWhatTheHeapGives) {
   testing::TempDir dir;
   for (const nlohmann::json& config : {testing::strided_rings_config(1), cmu_geometry_config()}) {
     const auto model = load_json_model(config, dir);

@@ -1,4 +1,4 @@
-#include "safetensors.hpp"
+#include "io/safetensors.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "convmotion/convmotion.hpp"
-#include "json_checked.hpp"
+#include "io/json_checked.hpp"
 
 namespace convmotion {
 namespace {

@@ -1,4 +1,4 @@
-#include "incremental.hpp"
+#include "engine/engine.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,10 +4,10 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "incremental.hpp"
-#include "json_checked.hpp"
-#include "model_impl.hpp"
-#include "safetensors.hpp"
+#include "engine/engine.hpp"
+#include "engine/model_impl.hpp"
+#include "io/json_checked.hpp"
+#include "io/safetensors.hpp"
 
 namespace convmotion {
 namespace {

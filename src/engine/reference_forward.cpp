@@ -6,10 +6,10 @@
 //     h       = leaky_relu(fc1(concat(z_long, z_short)))
 //     x_hat   = fc2(h) + window[last]                                 residual
 //     window  = window[1..] + x_hat
-// The incremental engine (incremental.cpp) must equal it; tests hold them side by side.
+// The engine (src/engine/engine.cpp) must equal it; tests hold them side by side.
 #include <cstring>
 
-#include "incremental.hpp"
+#include "engine/engine.hpp"
 
 namespace convmotion {
 namespace {

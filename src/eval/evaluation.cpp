@@ -1,4 +1,4 @@
-#include "evaluation.hpp"
+#include "eval/evaluation.hpp"
 
 #include <sys/stat.h>
 
@@ -14,9 +14,9 @@
 #include <utility>
 
 #include "convmotion/kinematics.hpp"
-#include "csv.hpp"
-#include "joint_error.hpp"
-#include "model_impl.hpp"
+#include "engine/model_impl.hpp"
+#include "eval/joint_error.hpp"
+#include "io/csv.hpp"
 
 namespace convmotion::eval {
 

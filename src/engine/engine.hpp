@@ -19,9 +19,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "aligned.hpp"
-#include "model_impl.hpp"
-#include "thread_pool.hpp"
+#include "engine/aligned.hpp"
+#include "engine/model_impl.hpp"
+#include "engine/thread_pool.hpp"
 
 namespace convmotion {
 

@@ -1,6 +1,6 @@
 // The public pose-file reader: the strict CSV reader of csv.hpp behind a stable type.
 #include "convmotion/convmotion.hpp"
-#include "csv.hpp"
+#include "io/csv.hpp"
 
 namespace convmotion {
 

@@ -1,5 +1,5 @@
 // Forecaster: splits a batch over worker threads, each running its own ForecastEngine
-// (incremental.cpp) on runs of consecutive sequences; a thread that finishes its share
+// (engine.cpp) on runs of consecutive sequences; a thread that finishes its share
 // early takes runs left in another's (WorkerPool).
 #include <algorithm>
 #include <cmath>
@@ -7,9 +7,9 @@
 #include <string>
 #include <thread>
 
-#include "incremental.hpp"
+#include "engine/engine.hpp"
+#include "engine/thread_pool.hpp"
 #include "kernels/kernels.hpp"
-#include "thread_pool.hpp"
 
 namespace convmotion {
 
