@@ -22,33 +22,28 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# The library's sources, compiled once and linked into both the static and the shared
-# library. Append new library sources here.
+# The library is the engine: model loading and packing, the forward pass, the forecasters,
+# kinematics, pose files and the C API (README.md, "Where things are"). Its sources are
+# compiled once and linked into both the static and the shared library.
 set(CONVMOTION_SOURCES
   src/engine/model.cpp
   src/engine/engine.cpp
   src/engine/forecaster.cpp
   src/engine/streaming.cpp
   src/engine/thread_pool.cpp
-  src/engine/reference_forward.cpp
   src/io/safetensors.cpp
   src/io/csv.cpp
   src/io/pose_file.cpp
   src/io/data_dir.cpp
-  src/eval/evaluation.cpp
-  src/eval/joint_error.cpp
   src/kinematics/kinematics.cpp
   src/c_api/c_api.cpp
-  src/kernels/im2col.cpp
-  src/kernels/gemm.cpp
+  src/kernels/conv_geometry.cpp
   src/kernels/gemm_f64.cpp
-  src/kernels/packed_gemm.cpp
-  src/kernels/activation.cpp
-  src/kernels/conv_naive.cpp)
+  src/kernels/packed_gemm.cpp)
 
-# Dependencies: Debian packages only (scripts/install-deps.sh), nothing downloaded.
+# Dependencies: Debian packages only (scripts/install-deps.sh), nothing downloaded. No BLAS:
+# only the tests' oracle (tests/oracle) calls OpenBLAS.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(Eigen3 3.3 REQUIRED CONFIG)
 find_package(Threads REQUIRED)
@@ -89,8 +84,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 set_target_properties(convmotion_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(convmotion_objects PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(convmotion_objects PRIVATE PkgConfig::OPENBLAS PkgConfig::ZLIB nlohmann_json::nlohmann_json Eigen3::Eigen
-                                                 Threads::Threads convmotion_warnings)
+target_link_libraries(convmotion_objects PRIVATE PkgConfig::ZLIB nlohmann_json::nlohmann_json Eigen3::Eigen Threads::Threads
+                                                 convmotion_warnings)
 target_compile_definitions(convmotion_objects PRIVATE CONVMOTION_VERSION="${PROJECT_VERSION}")
 
 # The skeletons for forward kinematics (src/kinematics/kinematics.cpp) are data: data/skeletons.json,
@@ -117,7 +112,7 @@ add_library(convmotion_shared SHARED $<TARGET_OBJECTS:convmotion_objects>)
 foreach(target convmotion convmotion_shared)
   target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${target} PRIVATE PkgConfig::OPENBLAS PkgConfig::ZLIB Threads::Threads)
+  target_link_libraries(${target} PRIVATE PkgConfig::ZLIB Threads::Threads)
 endforeach()
 target_compile_definitions(convmotion INTERFACE $<BUILD_INTERFACE:CONVMOTION_VERSION="${PROJECT_VERSION}">)
 set_target_properties(convmotion PROPERTIES EXPORT_NAME convmotion_static)
@@ -128,13 +123,19 @@ add_library(convmotion::convmotion ALIAS convmotion_shared)
 add_library(convmotion::convmotion_shared ALIAS convmotion_shared)
 add_library(convmotion::convmotion_static ALIAS convmotion)
 
+# The evaluation protocol (docs/EVALUATION.md) for motionpred eval / predict --truth and the
+# tests: internal, not installed, like the figures below.
+add_library(convmotion_eval STATIC src/eval/evaluation.cpp src/eval/joint_error.cpp)
+target_include_directories(convmotion_eval PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(convmotion_eval PUBLIC convmotion PRIVATE nlohmann_json::nlohmann_json convmotion_warnings)
+
 # Figures (SVG, PNG, GIF, HTML) for motionpred render / eval --plot: internal, not installed,
 # so the installed library does not depend on zlib.
 add_library(convmotion_render STATIC src/render/svg.cpp src/render/raster.cpp src/render/font.cpp
                                      src/render/png.cpp src/render/gif.cpp src/render/motion.cpp
                                      src/render/figure.cpp src/render/plot.cpp)
 target_include_directories(convmotion_render PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(convmotion_render PUBLIC convmotion PRIVATE PkgConfig::ZLIB convmotion_warnings)
+target_link_libraries(convmotion_render PUBLIC convmotion convmotion_eval PRIVATE PkgConfig::ZLIB convmotion_warnings)
 
 if(CONVMOTION_BUILD_CLI)
   find_package(CLI11 REQUIRED CONFIG)
@@ -142,8 +143,8 @@ if(CONVMOTION_BUILD_CLI)
                             cli/render.cpp
                             cli/convert.cpp)
   target_include_directories(motionpred PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(motionpred PRIVATE convmotion convmotion_render CLI11::CLI11 nlohmann_json::nlohmann_json
-                                           PkgConfig::OPENBLAS convmotion_warnings)
+  target_link_libraries(motionpred PRIVATE convmotion convmotion_eval convmotion_render CLI11::CLI11
+                                           nlohmann_json::nlohmann_json convmotion_warnings)
 endif()
 
 if(CONVMOTION_BUILD_TESTS)
@@ -167,8 +168,7 @@ if(CONVMOTION_BUILD_PYTHON)
   set_target_properties(nanobind-static PROPERTIES SYSTEM ON)
   target_include_directories(_convmotion PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(_convmotion PRIVATE convmotion convmotion_warnings)
-  # The engine's forecast path uses no BLAS (the cblas GEMM is the tests' reference): a
-  # library the extension does not call must not be a dependency of the wheel.
+  # A library the extension does not call must not be a dependency of the wheel.
   target_link_options(_convmotion PRIVATE -Wl,--as-needed)
   target_compile_definitions(_convmotion PRIVATE CONVMOTION_VERSION="${PROJECT_VERSION}")
   install(TARGETS _convmotion LIBRARY DESTINATION convmotion COMPONENT python)

@@ -8,5 +8,5 @@ if(NOT TARGET convmotion_testing)
 endif()
 add_executable(convmotion_bench bench_kernels.cpp)
 target_include_directories(convmotion_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(convmotion_bench PRIVATE convmotion convmotion_testing benchmark::benchmark PkgConfig::OPENBLAS
+target_link_libraries(convmotion_bench PRIVATE convmotion convmotion_oracle convmotion_testing benchmark::benchmark
                                                convmotion_warnings)

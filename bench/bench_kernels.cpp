@@ -21,7 +21,7 @@
 //   short_block/b1/t<T>                   one 5-step block of the batch-1 short-term path
 //                                         (new conv2 and conv3 rows, folded FC, fc2) back to
 //                                         back; counters give each stage's µs
-// <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for kernels::gemm and
+// <layer> is long.conv1 .. short.conv3; T is OpenBLAS's thread count for oracle::gemm and
 // the WorkerPool's for engine_gemm.
 // Every benchmark reports real time; GEMMs report FLOP/s (2 M N K per call).
 #include <benchmark/benchmark.h>
@@ -45,6 +45,7 @@
 #include "engine/thread_pool.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
+#include "oracle/oracle.hpp"
 #include "testing.hpp"
 
 namespace {
@@ -97,7 +98,7 @@ void set_flops(benchmark::State& state, double m, double n, double k) {
   state.counters["K"] = k;
 }
 
-// One im2col per sequence of the batch, as the forecaster does (maps are per sequence).
+// One im2col per sequence of the batch, as the plain path does (maps are per sequence).
 void bm_im2col(benchmark::State& state, ConvShape s, bool row, int batch) {
   const size_t in_floats = static_cast<size_t>(s.in_t) * s.in_w * s.in_c;
   const int rows = row ? 1 : s.out_t;
@@ -107,7 +108,7 @@ void bm_im2col(benchmark::State& state, ConvShape s, bool row, int batch) {
   const int first = row ? s.out_t - 1 : 0;
   for (auto _ : state) {
     for (int b = 0; b < batch; ++b)
-      cm::kernels::im2col(s, in.data() + b * in_floats, first, first + rows, col.data() + b * col_floats);
+      cm::oracle::im2col(s, in.data() + b * in_floats, first, first + rows, col.data() + b * col_floats);
     benchmark::DoNotOptimize(col.data());
     benchmark::ClobberMemory();
   }
@@ -119,7 +120,7 @@ void bm_leaky_relu(benchmark::State& state, ConvShape s, bool row, int batch) {
   std::vector<float> y = cm::testing::random_floats(static_cast<size_t>(m) * s.out_c, 2);
   for (auto _ : state) {
     // slope 1 keeps the values unchanged, so every iteration sees the same data.
-    cm::kernels::bias_leaky_relu(y.data(), m, s.out_c, nullptr, 1.0f);
+    cm::oracle::bias_leaky_relu(y.data(), m, s.out_c, nullptr, 1.0f);
     benchmark::DoNotOptimize(y.data());
     benchmark::ClobberMemory();
   }
@@ -131,7 +132,7 @@ void bm_gemm(benchmark::State& state, int m, int n, int k, int threads) {
   const std::vector<float> b = cm::testing::random_floats(static_cast<size_t>(k) * n, 4);
   std::vector<float> c(static_cast<size_t>(m) * n);
   for (auto _ : state) {
-    cm::kernels::gemm(m, n, k, a.data(), b.data(), c.data());
+    cm::oracle::gemm(m, n, k, a.data(), b.data(), c.data());
     benchmark::DoNotOptimize(c.data());
     benchmark::ClobberMemory();
   }

@@ -29,8 +29,8 @@ install(FILES ${PROJECT_BINARY_DIR}/convmotionConfig.cmake ${PROJECT_BINARY_DIR}
         DESTINATION ${CONVMOTION_CMAKE_DIR})
 
 # pkg-config: relocatable (paths relative to ${pcfiledir}) so `--prefix` at install time works.
-# The static library's link line (Libs.private, used by `pkg-config --static`) carries
-# OpenBLAS as found here and the C++ runtime, which a C program linking it statically needs.
+# The static library's link line (Libs.private, used by `pkg-config --static`) carries zlib
+# as found here and the C++ runtime, which a C program linking it statically needs.
 set(CONVMOTION_PC_DIR ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 file(RELATIVE_PATH CONVMOTION_PC_PREFIX /root/${CONVMOTION_PC_DIR} /root)
 string(REGEX REPLACE "/$" "" CONVMOTION_PC_PREFIX "${CONVMOTION_PC_PREFIX}")
@@ -41,12 +41,8 @@ foreach(kind LIBDIR INCLUDEDIR)
     set(CONVMOTION_PC_${kind} "\${prefix}/${CMAKE_INSTALL_${kind}}")
   endif()
 endforeach()
-# OpenBLAS's link flags as found here, not `Requires.private: openblas`: Debian's openblas.pc
-# lists -lgfortran for static links, and libgfortran's development files are not installed
-# with libopenblas-dev, so a static consumer would fail to link.
-list(JOIN OPENBLAS_LDFLAGS " " CONVMOTION_PC_LIBS_PRIVATE)
 list(JOIN ZLIB_LDFLAGS " " _convmotion_zlib_ldflags)  # gzip pose files
-string(APPEND CONVMOTION_PC_LIBS_PRIVATE " ${_convmotion_zlib_ldflags} -pthread -lstdc++ -lm")
+set(CONVMOTION_PC_LIBS_PRIVATE "${_convmotion_zlib_ldflags} -pthread -lstdc++ -lm")
 configure_file(${PROJECT_SOURCE_DIR}/cmake/convmotion.pc.in ${PROJECT_BINARY_DIR}/convmotion.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/convmotion.pc DESTINATION ${CONVMOTION_PC_DIR})
 

@@ -47,9 +47,12 @@ configure examples/consumer "$tmp/consumer-static" -DCONVMOTION_USE_STATIC_LIBS=
 configure examples/streaming "$tmp/streaming"
 configure examples/robot "$tmp/robot"
 
-# The shared library keeps OpenBLAS private: nothing of it on the consumer's link line.
-! grep -q openblas "$tmp/consumer-shared/build.ninja" || fail "OpenBLAS leaks into the shared-library consumer's link"
-grep -q openblas "$tmp/consumer-static/build.ninja" || fail "the static consumer is not linked with OpenBLAS"
+# The library links no BLAS (only the tests' oracle does): neither consumer's link line
+# names OpenBLAS, nor does the installed library or its pkg-config file.
+! grep -q openblas "$tmp/consumer-shared/build.ninja" || fail "OpenBLAS is on the shared-library consumer's link"
+! grep -q openblas "$tmp/consumer-static/build.ninja" || fail "OpenBLAS is on the static consumer's link"
+! ldd "$prefix/lib/libconvmotion.so" | grep -q openblas || fail "libconvmotion.so needs OpenBLAS"
+! grep -qi blas "$prefix/lib/pkgconfig/convmotion.pc" || fail "convmotion.pc names a BLAS"
 ldd "$tmp/consumer-shared/forecast_csv" >"$tmp/ldd-shared.txt"
 ldd "$tmp/consumer-static/forecast_csv" >"$tmp/ldd-static.txt"
 grep -q "$prefix/lib/$soname" "$tmp/ldd-shared.txt" || fail "forecast_csv does not load $soname"

@@ -1,10 +1,18 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+
+# The oracle the engine is tested against (oracle/oracle.hpp): the plain forward pass and its
+# kernels, on OpenBLAS. Test-only, so that the library links no BLAS.
+add_library(convmotion_oracle STATIC oracle/reference_forward.cpp oracle/im2col.cpp oracle/blas_gemm.cpp
+                                     oracle/activation.cpp oracle/conv_naive.cpp)
+target_include_directories(convmotion_oracle PUBLIC ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(convmotion_oracle PUBLIC convmotion PkgConfig::OPENBLAS PRIVATE convmotion_warnings)
 
 # Internal test helpers and every test file in one binary per area.
 add_library(convmotion_testing STATIC testing.cpp)
 target_include_directories(convmotion_testing PUBLIC ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(convmotion_testing PUBLIC convmotion GTest::gtest PkgConfig::OPENBLAS
+target_link_libraries(convmotion_testing PUBLIC convmotion convmotion_oracle GTest::gtest
                                                 nlohmann_json::nlohmann_json convmotion_warnings)
 target_compile_definitions(convmotion_testing PUBLIC
   CONVMOTION_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
@@ -31,6 +39,7 @@ add_subdirectory(fuzz)
 get_filename_component(CONVMOTION_CMU_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/cmu_mocap" ABSOLUTE)
 get_filename_component(CONVMOTION_H36M_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/h36m" ABSOLUTE)
 convmotion_test(test_eval test_eval.cpp)
+target_link_libraries(test_eval PRIVATE convmotion_eval)
 target_compile_definitions(test_eval PRIVATE CONVMOTION_CMU_DATA_DIR="${CONVMOTION_CMU_DATA_DIR}"
                                              CONVMOTION_H36M_DATA_DIR="${CONVMOTION_H36M_DATA_DIR}"
                                              CONVMOTION_REPO_DIR="${PROJECT_SOURCE_DIR}")
@@ -46,6 +55,7 @@ pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
 convmotion_test(test_render test_render.cpp)
 target_link_libraries(test_render PRIVATE convmotion_render PkgConfig::EXPAT PkgConfig::ZLIB)
 convmotion_test(test_joint_error test_joint_error.cpp)
+target_link_libraries(test_joint_error PRIVATE convmotion_eval)
 # Timestamped frames, the divergence flag, pose files, data_dir and joint positions in.
 convmotion_test(test_robotics test_robotics.cpp)
 if(TARGET motionpred)

@@ -14,6 +14,7 @@
 #include "engine/engine.hpp"
 #include "engine/thread_pool.hpp"
 #include "io/safetensors.hpp"
+#include "oracle/oracle.hpp"
 #include "testing.hpp"
 
 namespace convmotion {
@@ -57,7 +58,7 @@ std::vector<float> smooth_seeds(const Model& m, int batch, uint32_t seed) {
 
 std::vector<float> reference(const Model& m, const std::vector<float>& seeds, int batch, int horizon) {
   std::vector<float> out(static_cast<size_t>(batch) * horizon * m.config().raw_dim);
-  reference_forecast(m.impl(), seeds.data(), batch, horizon, out.data());
+  oracle::reference_forecast(m.impl(), seeds.data(), batch, horizon, out.data());
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include "engine/aligned.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
+#include "oracle/oracle.hpp"
 #include "testing.hpp"
 
 namespace convmotion {
@@ -48,13 +49,13 @@ void expect_matches_naive(const ConvShape& s, uint32_t seed) {
   std::vector<float> packed(static_cast<size_t>(s.patch()) * s.out_c);
   kernels::pack_conv_weight(s, w.data(), packed.data());
   std::vector<float> col(static_cast<size_t>(s.positions()) * s.patch());
-  kernels::im2col(s, in.data(), 0, s.out_t, col.data());
+  oracle::im2col(s, in.data(), 0, s.out_t, col.data());
   std::vector<float> fast(static_cast<size_t>(s.positions()) * s.out_c);
-  kernels::gemm(s.positions(), s.out_c, s.patch(), col.data(), packed.data(), fast.data());
-  kernels::bias_leaky_relu(fast.data(), s.positions(), s.out_c, nullptr, 0.2f);
+  oracle::gemm(s.positions(), s.out_c, s.patch(), col.data(), packed.data(), fast.data());
+  oracle::bias_leaky_relu(fast.data(), s.positions(), s.out_c, nullptr, 0.2f);
 
   std::vector<float> naive(fast.size());
-  kernels::conv2d_naive(s, in.data(), w.data(), naive.data());
+  oracle::conv2d_naive(s, in.data(), w.data(), naive.data());
   for (float& v : naive) v = v > 0.f ? v : 0.2f * v;
   double worst = 0.0;
   for (size_t i = 0; i < fast.size(); ++i) worst = std::max(worst, std::abs(double(fast[i]) - naive[i]));
@@ -94,10 +95,10 @@ TEST(Convolution, Im2colOfARowRangeEqualsThoseRowsOfTheWhole) {
   const ConvShape s = make_shape(21, 19, 3, 2, 2, 7, 2, 2, true);
   const auto in = testing::random_floats(static_cast<size_t>(s.in_t) * s.in_w * s.in_c, 11);
   std::vector<float> all(static_cast<size_t>(s.positions()) * s.patch());
-  kernels::im2col(s, in.data(), 0, s.out_t, all.data());
+  oracle::im2col(s, in.data(), 0, s.out_t, all.data());
   const int begin = 3, end = s.out_t;  // includes the padded last row
   std::vector<float> part(static_cast<size_t>(end - begin) * s.out_w * s.patch());
-  kernels::im2col(s, in.data(), begin, end, part.data());
+  oracle::im2col(s, in.data(), begin, end, part.data());
   for (size_t i = 0; i < part.size(); ++i)
     ASSERT_EQ(part[i], all[static_cast<size_t>(begin) * s.out_w * s.patch() + i]) << i;
 }
@@ -119,7 +120,7 @@ TEST(PackedGemm, MatchesCblasAtOddSizes) {
     const kernels::PackedMatrix packed = kernels::pack_b(b.data(), k, n);
     for (bool accumulate : {false, true}) {
       std::vector<float> want = c0, fast = c0, generic = c0;
-      kernels::gemm(m, n, k, a.data(), b.data(), want.data(), accumulate);
+      oracle::gemm(m, n, k, a.data(), b.data(), want.data(), accumulate);
       kernels::packed_gemm(m, a.data(), k, packed, fast.data(), n, accumulate);
       generic_gemm(m, a.data(), k, packed, generic.data(), n, accumulate);
       double worst = 0.0;
@@ -139,7 +140,7 @@ TEST(PackedGemm, EpilogueAddsBiasThenAppliesLeakyRelu) {
   const kernels::PackedMatrix packed = kernels::pack_b(b.data(), k, n);
   std::vector<float> want(static_cast<size_t>(m) * n), fast(want.size()), generic(want.size());
   kernels::packed_gemm(m, a.data(), k, packed, want.data(), n, false);
-  kernels::bias_leaky_relu(want.data(), m, n, bias.data(), 0.2f);
+  oracle::bias_leaky_relu(want.data(), m, n, bias.data(), 0.2f);
   const kernels::Epilogue epilogue{bias.data(), true, 0.2f};
   kernels::packed_gemm(m, a.data(), k, packed, fast.data(), n, false, epilogue);
   generic_gemm(m, a.data(), k, packed, generic.data(), n, false, epilogue);
@@ -345,7 +346,7 @@ TEST(PackedGemmRows, ImplicitConvolutionEqualsIm2colGemm) {
     const auto w = testing::random_floats(static_cast<size_t>(s.patch()) * s.out_c, 6);
     const kernels::PackedMatrix packed = kernels::pack_b(w.data(), s.patch(), s.out_c);
     std::vector<float> col(static_cast<size_t>(s.positions()) * s.patch());
-    kernels::im2col(s, in.data(), 0, s.out_t, col.data());
+    oracle::im2col(s, in.data(), 0, s.out_t, col.data());
     std::vector<float> want(static_cast<size_t>(s.positions()) * s.out_c), got(want.size());
     const kernels::Epilogue leaky{nullptr, true, 0.2f};
     kernels::packed_gemm(s.positions(), col.data(), s.patch(), packed, want.data(), s.out_c, false, leaky);
@@ -380,7 +381,7 @@ TEST(AlignedFloats, DataStartsOnACacheLine) {
 TEST(Activation, BiasLeakyReluAppliesSlopeToNegativesOnly) {
   std::vector<float> y = {1.f, -1.f, 0.5f, -2.f};
   const float bias[2] = {0.5f, 1.f};
-  kernels::bias_leaky_relu(y.data(), 2, 2, bias, 0.2f);
+  oracle::bias_leaky_relu(y.data(), 2, 2, bias, 0.2f);
   EXPECT_FLOAT_EQ(y[0], 1.5f);
   EXPECT_FLOAT_EQ(y[1], 0.f);
   EXPECT_FLOAT_EQ(y[2], 1.f);

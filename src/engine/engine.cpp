@@ -10,7 +10,6 @@ namespace {
 // GEMM rows (output positions) one call may take: enough to keep both cores busy and the
 // weights reused, while the row tables stay small (4096 x kernel_t pointers).
 constexpr int kGemmRowsPerCall = 4096;
-constexpr int kMaxKernelT = 64;  // the loader bounds kernel extents to this
 // Bytes of new conv rows a group of sequences may write before the next layer reads them.
 constexpr size_t kSequenceGroupBytes = size_t{512} << 10;
 
@@ -267,7 +266,7 @@ void EncoderCache::run_layer(const FrameStore& frames, int layer, const int64_t*
   const size_t in_step = static_cast<size_t>(s.stride_w) * s.in_c;  // floats between positions' patches
   const size_t total = work.size() * batch;
   const size_t per_call = std::max<size_t>(1, static_cast<size_t>(table_rows_) / s.out_w);
-  const float* in_rows[kMaxKernelT];
+  const float* in_rows[kernels::kMaxKernelExtent];
   for (size_t first = 0; first < total; first += per_call) {
     const size_t last = std::min(total, first + per_call);
     const float** a = a_table_.data();

@@ -183,8 +183,4 @@ class ForecastEngine {
   int64_t decoder_macs_ = 0;
 };
 
-// The plain forward pass, every window encoded from scratch: the reference the
-// incremental engine is tested against. Allocates; not for production use.
-void reference_forecast(const Model::Impl& model, const float* raw_seeds, int batch, int horizon, float* raw_out);
-
 }  // namespace convmotion

@@ -18,7 +18,6 @@ using nlohmann::json;
 // product below fits comfortably in 64 bits.
 constexpr int kMaxDim = 1 << 16;                // raw_dim, input_dim, channels, hidden sizes
 constexpr int kMaxFrames = 1 << 16;             // seed_length, window, long_frames
-constexpr int kMaxKernel = 64;                  // kernel and stride extents
 constexpr int kMaxClasses = 1024;               // entries of config.classes
 constexpr size_t kMaxClassName = 256;           // bytes of one class name
 constexpr size_t kMaxConfigBytes = 256u << 10;  // the config JSON text (a real one is < 1 KiB)
@@ -100,8 +99,8 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
   c.long_frames = require_int(path, j, "long_frames", 1, kMaxFrames);
   c.window = require_int(path, j, "window", 1, kMaxFrames);
   c.channels = require_int_array(path, j, "channels", 3, 1, kMaxDim);
-  const std::vector<int> kernel = require_int_array(path, j, "kernel", 2, 1, kMaxKernel);
-  const std::vector<int> stride = require_int_array(path, j, "stride", 2, 1, kMaxKernel);
+  const std::vector<int> kernel = require_int_array(path, j, "kernel", 2, 1, kernels::kMaxKernelExtent);
+  const std::vector<int> stride = require_int_array(path, j, "stride", 2, 1, kernels::kMaxKernelExtent);
   c.kernel_t = kernel[0];
   c.kernel_d = kernel[1];
   c.stride_t = stride[0];

@@ -2,9 +2,9 @@
 
 #include <mutex>
 
-#include "kernels/kernels.hpp"
+#include "oracle/oracle.hpp"
 
-namespace convmotion::kernels {
+namespace convmotion::oracle {
 
 void gemm(int m, int n, int k, const float* a, const float* b, float* c, bool accumulate) {
   cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, n, k, 1.0f, a, k, b, n, accumulate ? 1.0f : 0.0f, c, n);
@@ -15,4 +15,4 @@ void use_single_threaded_blas() {
   std::call_once(once, [] { openblas_set_num_threads(1); });
 }
 
-}  // namespace convmotion::kernels
+}  // namespace convmotion::oracle

@@ -1,6 +1,6 @@
-#include "kernels/kernels.hpp"
+#include "oracle/oracle.hpp"
 
-namespace convmotion::kernels {
+namespace convmotion::oracle {
 
 void bias_leaky_relu(float* y, int m, int n, const float* bias, float slope) {
   for (int i = 0; i < m; ++i) {
@@ -19,4 +19,4 @@ void add_bias(float* y, int m, int n, const float* bias) {
   }
 }
 
-}  // namespace convmotion::kernels
+}  // namespace convmotion::oracle

@@ -1,25 +1,10 @@
-#include <algorithm>
 #include <cstring>
 
-#include "kernels/kernels.hpp"
+#include "oracle/oracle.hpp"
 
-namespace convmotion::kernels {
+namespace convmotion::oracle {
 
-bool conv_axis(int in, int kernel, int stride, bool same, int* out, int* pad_before) {
-  if (in <= 0 || kernel <= 0 || stride <= 0) return false;
-  if (same) {
-    *out = (in + stride - 1) / stride;
-    const int pad_total = std::max((*out - 1) * stride + kernel - in, 0);
-    *pad_before = pad_total / 2;
-  } else {
-    if (in < kernel) return false;
-    *out = (in - kernel) / stride + 1;
-    *pad_before = 0;
-  }
-  return *out >= 1;
-}
-
-void im2col_row(const ConvShape& s, const float* const* in_rows, float* col) {
+void im2col_row(const kernels::ConvShape& s, const float* const* in_rows, float* col) {
   const int c = s.in_c;
   const size_t row_floats = static_cast<size_t>(s.kernel_w) * c;
   for (int ow = 0; ow < s.out_w; ++ow) {
@@ -48,9 +33,8 @@ void im2col_row(const ConvShape& s, const float* const* in_rows, float* col) {
   }
 }
 
-void im2col(const ConvShape& s, const float* in, int row_begin, int row_end, float* col) {
-  constexpr int kMaxKernelT = 64;  // the loader bounds kernel extents to this
-  const float* rows[kMaxKernelT];
+void im2col(const kernels::ConvShape& s, const float* in, int row_begin, int row_end, float* col) {
+  const float* rows[kernels::kMaxKernelExtent];
   for (int ot = row_begin; ot < row_end; ++ot) {
     for (int kt = 0; kt < s.kernel_t; ++kt) {
       const int t = ot * s.stride_t - s.pad_t + kt;
@@ -61,15 +45,4 @@ void im2col(const ConvShape& s, const float* in, int row_begin, int row_end, flo
   }
 }
 
-void pack_conv_weight(const ConvShape& s, const float* torch_weight, float* packed) {
-  for (int o = 0; o < s.out_c; ++o)
-    for (int i = 0; i < s.in_c; ++i)
-      for (int kt = 0; kt < s.kernel_t; ++kt)
-        for (int kw = 0; kw < s.kernel_w; ++kw) {
-          const size_t src = ((static_cast<size_t>(o) * s.in_c + i) * s.kernel_t + kt) * s.kernel_w + kw;
-          const size_t k = (static_cast<size_t>(kt) * s.kernel_w + kw) * s.in_c + i;
-          packed[k * s.out_c + o] = torch_weight[src];
-        }
-}
-
-}  // namespace convmotion::kernels
+}  // namespace convmotion::oracle

@@ -9,12 +9,11 @@
 // The engine (src/engine/engine.cpp) must equal it; tests hold them side by side.
 #include <cstring>
 
-#include "engine/engine.hpp"
+#include "oracle/oracle.hpp"
 
-namespace convmotion {
+namespace convmotion::oracle {
 namespace {
 
-// The packed weights back in plain K x N row-major form, for cblas_sgemm.
 // CEM forward for `batch` sequences; sequence b starts at x + b * x_stride.
 std::vector<float> encode(const ConvEncoder& enc, float slope, const float* x, size_t x_stride, int batch) {
   std::vector<float> in(x, x + x_stride * batch), col, y;
@@ -24,24 +23,23 @@ std::vector<float> encode(const ConvEncoder& enc, float slope, const float* x, s
     const size_t positions = static_cast<size_t>(s.positions());
     col.assign(batch * positions * s.patch(), 0.f);
     for (int b = 0; b < batch; ++b)
-      kernels::im2col(s, in.data() + b * in_stride, 0, s.out_t, col.data() + b * positions * s.patch());
+      im2col(s, in.data() + b * in_stride, 0, s.out_t, col.data() + b * positions * s.patch());
     y.assign(batch * positions * s.out_c, 0.f);
-    kernels::gemm(batch * s.positions(), s.out_c, s.patch(), col.data(), kernels::unpack_b(enc.conv_weight[l]).data(),
-                  y.data());
-    kernels::bias_leaky_relu(y.data(), batch * s.positions(), s.out_c, nullptr, slope);
+    gemm(batch * s.positions(), s.out_c, s.patch(), col.data(), kernels::unpack_b(enc.conv_weight[l]).data(), y.data());
+    bias_leaky_relu(y.data(), batch * s.positions(), s.out_c, nullptr, slope);
     in.swap(y);
     in_stride = positions * s.out_c;
   }
   std::vector<float> out(static_cast<size_t>(batch) * enc.fc.out);
-  kernels::gemm(batch, enc.fc.out, enc.fc.in, in.data(), kernels::unpack_b(enc.fc.weight).data(), out.data());
-  kernels::add_bias(out.data(), batch, enc.fc.out, enc.fc.bias.data());
+  gemm(batch, enc.fc.out, enc.fc.in, in.data(), kernels::unpack_b(enc.fc.weight).data(), out.data());
+  add_bias(out.data(), batch, enc.fc.out, enc.fc.bias.data());
   return out;
 }
 
 }  // namespace
 
 void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch, int horizon, float* raw_out) {
-  kernels::use_single_threaded_blas();  // this path alone runs on OpenBLAS (kernels.hpp)
+  use_single_threaded_blas();
   const Config& c = m.config;
   const Normalizer& norm = m.norm;
   const int D = c.input_dim;
@@ -67,14 +65,14 @@ void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch,
     const std::vector<float> z_short = encode(m.short_encoder, c.leaky_slope, window.data(), window_stride, batch);
     for (int b = 0; b < batch; ++b) {
       // fc1 over concat(z_long, z_short), written out as the two halves.
-      kernels::gemm(1, c.decoder_hidden, c.hidden, z_long.data() + static_cast<size_t>(b) * m.long_encoder.fc.out,
-                    fc1_long.data(), h.data() + static_cast<size_t>(b) * c.decoder_hidden);
+      gemm(1, c.decoder_hidden, c.hidden, z_long.data() + static_cast<size_t>(b) * m.long_encoder.fc.out,
+           fc1_long.data(), h.data() + static_cast<size_t>(b) * c.decoder_hidden);
     }
-    kernels::gemm(batch, c.decoder_hidden, c.hidden, z_short.data(), fc1_short.data(), h.data(),
-                  /*accumulate=*/true);
-    kernels::bias_leaky_relu(h.data(), batch, c.decoder_hidden, m.decoder_fc1_long.bias.data(), c.leaky_slope);
-    kernels::gemm(batch, D, c.decoder_hidden, h.data(), fc2.data(), x.data());
-    kernels::add_bias(x.data(), batch, D, m.decoder_fc2.bias.data());
+    gemm(batch, c.decoder_hidden, c.hidden, z_short.data(), fc1_short.data(), h.data(),
+         /*accumulate=*/true);
+    bias_leaky_relu(h.data(), batch, c.decoder_hidden, m.decoder_fc1_long.bias.data(), c.leaky_slope);
+    gemm(batch, D, c.decoder_hidden, h.data(), fc2.data(), x.data());
+    add_bias(x.data(), batch, D, m.decoder_fc2.bias.data());
     for (int b = 0; b < batch; ++b) {
       float* win = window.data() + b * window_stride;
       float* xb = x.data() + static_cast<size_t>(b) * D;
@@ -88,4 +86,4 @@ void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch,
   }
 }
 
-}  // namespace convmotion
+}  // namespace convmotion::oracle

@@ -1,8 +1,8 @@
-#include "kernels/kernels.hpp"
+#include "oracle/oracle.hpp"
 
-namespace convmotion::kernels {
+namespace convmotion::oracle {
 
-void conv2d_naive(const ConvShape& s, const float* in, const float* torch_weight, float* out) {
+void conv2d_naive(const kernels::ConvShape& s, const float* in, const float* torch_weight, float* out) {
   for (int ot = 0; ot < s.out_t; ++ot)
     for (int ow = 0; ow < s.out_w; ++ow)
       for (int o = 0; o < s.out_c; ++o) {
@@ -21,4 +21,4 @@ void conv2d_naive(const ConvShape& s, const float* in, const float* torch_weight
       }
 }
 
-}  // namespace convmotion::kernels
+}  // namespace convmotion::oracle
