@@ -85,7 +85,7 @@ struct Layer {
 
 std::vector<Layer> conv_layers(const cm::Model& m) {
   std::vector<Layer> out;
-  const cm::Model::Impl& impl = m.impl();
+  const cm::Model::Impl& impl = model_impl(m);
   for (int l = 0; l < 3; ++l) out.push_back({"long.conv" + std::to_string(l + 1), impl.long_encoder.conv[l]});
   for (int l = 0; l < 3; ++l) out.push_back({"short.conv" + std::to_string(l + 1), impl.short_encoder.conv[l]});
   return out;
@@ -263,7 +263,7 @@ void bm_engine_conv(benchmark::State& state, ConvShape s, const cm::kernels::Pac
 // with the same products timed alone, it shows what the others' weights, streamed in
 // between, cost each one.
 void bm_short_block(benchmark::State& state, std::shared_ptr<const cm::Model> model, int block, int threads) {
-  const cm::Model::Impl& m = model->impl();
+  const cm::Model::Impl& m = model_impl(*model);
   const cm::ConvEncoder& enc = m.short_encoder;
   ConvOperands c2 = conv_operands(enc.conv[1], false, block), c3 = conv_operands(enc.conv[2], false, block);
   c2.m = block * enc.conv[1].out_w;  // the first `block` rows' positions
@@ -315,7 +315,7 @@ void bm_engine_fc(benchmark::State& state, const cm::DenseLayer* fc, int m, int 
 
 std::vector<float> raw_seeds(const cm::Model& model, int batch) {
   const cm::Config& c = model.config();
-  const cm::Normalizer& norm = model.impl().norm;
+  const cm::Normalizer& norm = model_impl(model).norm;
   std::vector<float> seeds(static_cast<size_t>(batch) * c.seed_length * c.raw_dim);
   const std::vector<float> noise = cm::testing::random_floats(seeds.size(), 5, -0.3f, 0.3f);
   for (size_t i = 0; i < seeds.size(); ++i) {
@@ -361,7 +361,7 @@ void bm_streaming(benchmark::State& state, std::shared_ptr<const cm::Model> mode
 }
 
 void register_all(const std::shared_ptr<const cm::Model>& model) {
-  const cm::Model::Impl& m = model->impl();
+  const cm::Model::Impl& m = model_impl(*model);
   const int batches[] = {1, 64};
   const int thread_counts[] = {1, 2};
   const std::vector<Layer> layers = conv_layers(*model);

@@ -44,20 +44,15 @@ double ms_since(Clock::time_point start) {
 // own statistics; unused dims sit at the mean, as the dataset's do.
 std::vector<float> synthetic_frames(const convmotion::Model& model, int frames, uint32_t seed) {
   const convmotion::Config& c = model.config();
-  const convmotion::Normalizer& n = model.impl().norm;
+  const convmotion::Normalizer& n = model_impl(model).norm;
   std::mt19937 rng(seed);
   std::normal_distribution<float> noise(0.f, 0.05f);
   std::vector<float> state(static_cast<size_t>(c.input_dim));
   for (float& x : state) x = 4.f * noise(rng);
   std::vector<float> out(static_cast<size_t>(frames) * c.raw_dim);
   for (int f = 0; f < frames; ++f) {
-    float* raw = out.data() + static_cast<size_t>(f) * c.raw_dim;
-    std::copy(n.mean.begin(), n.mean.end(), raw);
-    for (int j = 0; j < c.input_dim; ++j) {
-      state[j] = 0.98f * state[j] + noise(rng);
-      const int d = n.dims[j];
-      raw[d] = state[j] * n.std[d] + n.mean[d];
-    }
+    for (float& x : state) x = 0.98f * x + noise(rng);
+    n.denormalize(state.data(), out.data() + static_cast<size_t>(f) * c.raw_dim);
   }
   return out;
 }

@@ -58,7 +58,7 @@ std::vector<float> smooth_seeds(const Model& m, int batch, uint32_t seed) {
 
 std::vector<float> reference(const Model& m, const std::vector<float>& seeds, int batch, int horizon) {
   std::vector<float> out(static_cast<size_t>(batch) * horizon * m.config().raw_dim);
-  oracle::reference_forecast(m.impl(), seeds.data(), batch, horizon, out.data());
+  oracle::reference_forecast(model_impl(m), seeds.data(), batch, horizon, out.data());
   return out;
 }
 
@@ -124,8 +124,8 @@ TEST(Engine, EqualsPlainPathForOtherGeometries) {
     const auto model = load_json_model(config, dir);
     expect_engine_equals_reference(model, 3, c.max_horizon, c.what);
     for (int max_batch : {1, 3, 8})  // what Model::load and Forecaster bound before allocating
-      EXPECT_EQ(ForecastEngine::bytes_for(model->impl(), max_batch),
-                static_cast<int64_t>(ForecastEngine(model->impl(), max_batch).bytes()))
+      EXPECT_EQ(ForecastEngine::bytes_for(model_impl(*model), max_batch),
+                static_cast<int64_t>(ForecastEngine(model_impl(*model), max_batch).bytes()))
           << c.what << ", max_batch " << max_batch;
   }
 }
@@ -135,11 +135,11 @@ TEST(Engine, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
   nlohmann::json config = testing::small_config(false);  // 10 features, hidden 8
   config["decoder_hidden"] = 6;
   const auto narrow = load_json_model(config, dir);
-  EXPECT_EQ(narrow->impl().short_fc1.in, 10);
-  EXPECT_EQ(narrow->impl().short_fc1.out, 6);
+  EXPECT_EQ(model_impl(*narrow).short_fc1.in, 10);
+  EXPECT_EQ(model_impl(*narrow).short_fc1.out, 6);
   config["decoder_hidden"] = 64;
   const auto wide = load_json_model(config, dir);
-  EXPECT_EQ(wide->impl().short_fc1.in, 0);
+  EXPECT_EQ(model_impl(*wide).short_fc1.in, 0);
 }
 
 // fc1's pre-activation from the long encoder's features f, both ways, in double: through
@@ -180,22 +180,22 @@ TEST(Engine, FoldsLongFcIntoDecoderFc1WithEveryBiasOnlyWhereThatSavesWork) {
   nlohmann::json config = testing::small_config(false);
   config["decoder_hidden"] = 6;  // both fold
   const auto both = load_json_model(config, dir);
-  EXPECT_GT(both->impl().short_fc1.in, 0);
-  expect_long_fold_matches_layers(both->impl(), "both folded");
+  EXPECT_GT(model_impl(*both).short_fc1.in, 0);
+  expect_long_fold_matches_layers(model_impl(*both), "both folded");
   config["decoder_hidden"] = 20;  // short only: 30 x 20 > 30 x 10 + 8 x 20
   const auto short_only = load_json_model(config, dir);
-  EXPECT_GT(short_only->impl().short_fc1.in, 0);
-  EXPECT_EQ(short_only->impl().long_fc1.in, 0);
+  EXPECT_GT(model_impl(*short_only).short_fc1.in, 0);
+  EXPECT_EQ(model_impl(*short_only).long_fc1.in, 0);
   config["long_frames"] = 20;  // 10 long features, 25 short ones over a 40-frame window
   config["window"] = 40;
   const auto long_only = load_json_model(config, dir);
-  EXPECT_EQ(long_only->impl().short_fc1.in, 0);
-  expect_long_fold_matches_layers(long_only->impl(), "long folded only");
+  EXPECT_EQ(model_impl(*long_only).short_fc1.in, 0);
+  expect_long_fold_matches_layers(model_impl(*long_only), "long folded only");
   config = testing::small_config(false);
   config["decoder_hidden"] = 64;  // neither
   const auto neither = load_json_model(config, dir);
-  EXPECT_EQ(neither->impl().short_fc1.in, 0);
-  EXPECT_EQ(neither->impl().long_fc1.in, 0);
+  EXPECT_EQ(model_impl(*neither).short_fc1.in, 0);
+  EXPECT_EQ(model_impl(*neither).long_fc1.in, 0);
 }
 
 TEST(Engine, ReusesConvRowsOnTheCmuGeometry) {
@@ -204,7 +204,7 @@ TEST(Engine, ReusesConvRowsOnTheCmuGeometry) {
   testing::TempDir dir;
   nlohmann::json config = cmu_geometry_config();
   const auto model = load_json_model(config, dir);
-  ForecastEngine engine(model->impl(), 1);
+  ForecastEngine engine(model_impl(*model), 1);
   EXPECT_EQ(engine.block(), 5);  // z_short reads frames 0..15 of the 20-frame window
   const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
   std::vector<float> out(25 * 117);
@@ -350,7 +350,7 @@ TEST(Engine, ScratchCountIsWhatTheHeapGives) {
     const auto model = load_json_model(config, dir);
     for (int max_batch : {1, 8}) {
       const struct mallinfo2 before = mallinfo2();
-      auto engine = std::make_unique<ForecastEngine>(model->impl(), max_batch);
+      auto engine = std::make_unique<ForecastEngine>(model_impl(*model), max_batch);
       const struct mallinfo2 after = mallinfo2();
       const double heap = static_cast<double>((after.uordblks + after.hblkhd) - (before.uordblks + before.hblkhd));
       const double counted = static_cast<double>(engine->bytes());
@@ -467,7 +467,7 @@ TEST(Streaming, ATickComputesFewerRowsThanAFreshForecast) {
   nlohmann::json config = cmu_geometry_config();
   const auto model = load_json_model(config, dir);
   const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
-  ForecastEngine fresh(model->impl(), 1), stream(model->impl(), 1);
+  ForecastEngine fresh(model_impl(*model), 1), stream(model_impl(*model), 1);
   std::vector<float> out(10 * 117);
   fresh.forecast(seeds.data(), 1, 10, out.data());
   for (int t = 0; t < 50; ++t) stream.push(seeds.data() + t * 117);

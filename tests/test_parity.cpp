@@ -209,7 +209,7 @@ TEST(Forecaster, ItsScratchIsWhatTheBoundCounted) {
         const int lanes = std::min(threads, max_batch);
         const int per_lane = std::min(8, (max_batch + lanes - 1) / lanes);
         EXPECT_EQ(forecaster.scratch_bytes(),
-                  static_cast<size_t>(lanes * ForecastEngine::bytes_for(f.model->impl(), per_lane)))
+                  static_cast<size_t>(lanes * ForecastEngine::bytes_for(model_impl(*f.model), per_lane)))
             << name << " max_batch " << max_batch << " threads " << threads;
       }
   }

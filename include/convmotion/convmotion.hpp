@@ -87,14 +87,17 @@ class CONVMOTION_API Model {
   // filling what an input cannot show (PositionsInState::previous).
   const std::vector<float>& mean_pose() const;
 
-  // Internal (src/engine/model_impl.hpp: the packed weights the engine reads); not part of the
-  // API. Use load().
-  struct Impl;
-  const Impl& impl() const { return *impl_; }
-  explicit Model(std::unique_ptr<Impl> impl);  // throws Error when impl is null
   ~Model();
 
+  // What load() packed, opaque here: the library's own code reads it (src/engine/model_impl.hpp).
+  struct Impl;
+  // Deprecated, not part of the API: kept only until src/eval/evaluation.cpp reads the model
+  // through model_impl() like the rest of the library does; then removed.
+  const Impl& impl() const { return *impl_; }
+
  private:
+  friend const Impl& model_impl(const Model& model);
+  explicit Model(std::unique_ptr<Impl> impl);
   std::unique_ptr<const Impl> impl_;
 };
 

@@ -385,24 +385,6 @@ int64_t ForecastEngine::bytes_for(const Model::Impl& model, int max_batch) {
          EncoderCache::bytes_for(model.short_encoder, max_batch, static_cast<int>(block));
 }
 
-void ForecastEngine::normalize(const float* raw, float* out) const {
-  const Normalizer& n = m_.norm;
-  const size_t dims = n.dims.size();
-  // Gathered first, then one contiguous pass the compiler can vectorize: the same
-  // subtraction and division per element.
-  for (size_t j = 0; j < dims; ++j) out[j] = raw[n.dims[j]];
-  for (size_t j = 0; j < dims; ++j) out[j] = (out[j] - n.used_mean[j]) / n.used_std[j];
-}
-
-void ForecastEngine::denormalize(const float* x, float* raw) const {
-  const Normalizer& n = m_.norm;
-  std::copy(n.mean.begin(), n.mean.end(), raw);
-  for (size_t j = 0; j < n.dims.size(); ++j) {
-    const int d = n.dims[j];
-    raw[d] = x[j] * n.std[d] + n.mean[d];
-  }
-}
-
 void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw_out) {
   const Config& c = m_.config;
   const int D = c.input_dim, H = c.hidden, dec = c.decoder_hidden;
@@ -453,7 +435,7 @@ void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw
         const float* last = frames_.frame(abs - 1, b);
         for (int j = 0; j < D; ++j) x[j] += last[j];
         std::memcpy(frames_.predicted_frame(abs, b), x, sizeof(float) * D);
-        denormalize(x, raw_out + b * out_stride + static_cast<size_t>(step + i) * c.raw_dim);
+        m_.norm.denormalize(x, raw_out + b * out_stride + static_cast<size_t>(step + i) * c.raw_dim);
       }
     }
     step += n;
@@ -465,7 +447,8 @@ void ForecastEngine::forecast(const float* raw_seeds, int batch, int horizon, fl
   frames_.set_observed(c.seed_length);
   for (int b = 0; b < batch; ++b)
     for (int t = 0; t < c.seed_length; ++t)
-      normalize(raw_seeds + (static_cast<size_t>(b) * c.seed_length + t) * c.raw_dim, frames_.observed_frame(t, b));
+      m_.norm.normalize(raw_seeds + (static_cast<size_t>(b) * c.seed_length + t) * c.raw_dim,
+                        frames_.observed_frame(t, b));
   long_.forget_all();
   short_.forget_all();
   run(0, batch, horizon, raw_out);
@@ -477,7 +460,8 @@ void ForecastEngine::classify(const float* raw_seeds, int batch, float* probabil
   frames_.set_observed(c.seed_length);
   for (int b = 0; b < batch; ++b)
     for (int t = 0; t < c.long_frames; ++t)
-      normalize(raw_seeds + (static_cast<size_t>(b) * c.seed_length + t) * c.raw_dim, frames_.observed_frame(t, b));
+      m_.norm.normalize(raw_seeds + (static_cast<size_t>(b) * c.seed_length + t) * c.raw_dim,
+                        frames_.observed_frame(t, b));
   long_.forget_all();
   starts_[0] = 0;
   long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
@@ -493,7 +477,7 @@ void ForecastEngine::classify(const float* raw_seeds, int batch, float* probabil
 
 void ForecastEngine::push(const float* raw_frame) {
   const int64_t abs = frames_.observed();
-  normalize(raw_frame, frames_.observed_frame(abs, 0));
+  m_.norm.normalize(raw_frame, frames_.observed_frame(abs, 0));
   frames_.set_observed(abs + 1);
 }
 

@@ -169,8 +169,6 @@ class ForecastEngine {
 
  private:
   void run(int64_t first_frame, int batch, int horizon, float* raw_out);
-  void normalize(const float* raw, float* out) const;
-  void denormalize(const float* x, float* raw) const;
 
   const Model::Impl& m_;
   WorkerPool* team_;

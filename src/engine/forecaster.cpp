@@ -98,7 +98,7 @@ Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int th
   const int per_lane = std::min(kLaneChunk, (max_batch + lanes - 1) / lanes);
   // A lane holds scratch for at most kLaneChunk sequences, so only the lane count (threads)
   // can make it large: bound the total before allocating anything.
-  const int64_t need = lanes * ForecastEngine::bytes_for(model_->impl(), per_lane);
+  const int64_t need = lanes * ForecastEngine::bytes_for(model_impl(*model_), per_lane);
   if (need > static_cast<int64_t>(kMaxForecasterScratchBytes))
     throw Error("Forecaster: " + std::to_string(lanes) + " worker lanes (max_batch " + std::to_string(max_batch) +
                 ", threads " + std::to_string(threads_used) + ") would need " + std::to_string(need >> 20) +
@@ -113,9 +113,9 @@ Forecaster::Forecaster(std::shared_ptr<const Model> model, int max_batch, int th
   if (lanes == 1 && s.threads > 1) {
     // One sequence at a time: the threads share each GEMM's output columns instead.
     s.team = std::make_unique<WorkerPool>(s.threads);
-    s.lanes.push_back(std::make_unique<ForecastEngine>(model_->impl(), per_lane, s.team.get()));
+    s.lanes.push_back(std::make_unique<ForecastEngine>(model_impl(*model_), per_lane, s.team.get()));
   } else {
-    for (int k = 0; k < lanes; ++k) s.lanes.push_back(std::make_unique<ForecastEngine>(model_->impl(), per_lane));
+    for (int k = 0; k < lanes; ++k) s.lanes.push_back(std::make_unique<ForecastEngine>(model_impl(*model_), per_lane));
   }
   s.pool = std::make_unique<WorkerPool>(lanes);
 }
@@ -177,7 +177,7 @@ std::vector<float> Forecaster::forecast(const std::vector<float>& seeds, int bat
 
 void Forecaster::classify(const float* seeds, int batch, float* probabilities) {
   const Config& c = model().config();
-  if (c.classes.empty()) throw Error(model_->impl().path + ": the model has no classes (config.classes is empty)");
+  if (c.classes.empty()) throw Error(model_impl(*model_).path + ": the model has no classes (config.classes is empty)");
   if (batch < 1) throw Error("classify: batch must be >= 1, got " + std::to_string(batch));
   if (!seeds || !probabilities) throw Error("classify: seeds and probabilities must not be null");
   check_seeds_finite("classify", seeds, batch, c);

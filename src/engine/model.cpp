@@ -443,7 +443,7 @@ void Model::normalized_extent(const float* raw, int frames, float* extent) const
     for (size_t k = 0; k < dim; ++k)
       if (!std::isfinite(x[k])) worst = std::numeric_limits<float>::infinity();
     for (size_t k = 0; k < n.dims.size(); ++k) {
-      const float z = std::abs((x[n.dims[k]] - n.used_mean[k]) / n.used_std[k]);
+      const float z = std::abs(n.normalized(x, k));
       // A NaN compares false: it is made +inf so that no test against it can pass.
       worst = std::isnan(z) ? std::numeric_limits<float>::infinity() : std::max(worst, z);
       if (std::isinf(worst)) break;
@@ -540,7 +540,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
     norm.used_mean.push_back(norm.mean[static_cast<size_t>(dims[i])]);
     norm.used_std.push_back(s);
   }
-  return std::make_shared<const Model>(std::move(impl));
+  return std::shared_ptr<const Model>(new Model(std::move(impl)));
 }
 
 }  // namespace convmotion

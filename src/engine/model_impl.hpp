@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "convmotion/convmotion.hpp"
+#include "engine/normalizer.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
 
@@ -26,12 +27,6 @@ struct ConvEncoder {
   std::array<kernels::ConvShape, 3> conv;
   std::array<kernels::PackedMatrix, 3> conv_weight;  // patch() x out_c, in 16-column panels
   DenseLayer fc;
-};
-
-struct Normalizer {
-  std::vector<float> mean, std;            // raw_dim
-  std::vector<int> dims;                   // input_dim indices into the raw vector, increasing
-  std::vector<float> used_mean, used_std;  // mean and std at dims, in order: read contiguously
 };
 
 struct Model::Impl {
@@ -61,6 +56,9 @@ struct Model::Impl {
   DenseLayer long_fc1;  // long features x decoder_hidden
   Normalizer norm;
 };
+
+// The loaded model's internals, for the library's own code (engine, evaluation, CLI, tests).
+inline const Model::Impl& model_impl(const Model& model) { return *model.impl_; }
 
 // Builds the three conv shapes of an encoder over `frames` x input_dim; throws Error naming
 // the encoder and layer when a window is too short for the padding mode.

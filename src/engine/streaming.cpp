@@ -72,7 +72,7 @@ void slerp_expmap(const float* a, const float* b, double t, float* out) {
 
 StreamingForecaster::StreamingForecaster(std::shared_ptr<const Model> model) : model_(std::move(model)) {
   if (!model_) throw Error("StreamingForecaster: model is null");
-  state_ = std::make_unique<State>(model_->impl());
+  state_ = std::make_unique<State>(model_impl(*model_));
 }
 
 StreamingForecaster::~StreamingForecaster() = default;

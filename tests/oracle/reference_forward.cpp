@@ -45,10 +45,7 @@ void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch,
   const int D = c.input_dim;
   std::vector<float> seed(static_cast<size_t>(batch) * c.seed_length * D);
   for (size_t f = 0; f < static_cast<size_t>(batch) * c.seed_length; ++f)
-    for (int j = 0; j < D; ++j) {
-      const int d = norm.dims[j];
-      seed[f * D + j] = (raw_seeds[f * c.raw_dim + d] - norm.mean[d]) / norm.std[d];
-    }
+    norm.normalize(raw_seeds + f * c.raw_dim, seed.data() + f * D);
   const size_t seed_stride = static_cast<size_t>(c.seed_length) * D;
   const std::vector<float> z_long = encode(m.long_encoder, c.leaky_slope, seed.data(), seed_stride, batch);
 
@@ -79,9 +76,7 @@ void reference_forecast(const Model::Impl& m, const float* raw_seeds, int batch,
       for (int j = 0; j < D; ++j) xb[j] += win[window_stride - D + j];
       std::memmove(win, win + D, (window_stride - D) * sizeof(float));
       std::memcpy(win + window_stride - D, xb, D * sizeof(float));
-      float* raw = raw_out + (static_cast<size_t>(b) * horizon + step) * c.raw_dim;
-      std::copy(norm.mean.begin(), norm.mean.end(), raw);
-      for (int j = 0; j < D; ++j) raw[norm.dims[j]] = xb[j] * norm.std[norm.dims[j]] + norm.mean[norm.dims[j]];
+      norm.denormalize(xb, raw_out + (static_cast<size_t>(b) * horizon + step) * c.raw_dim);
     }
   }
 }
