@@ -112,73 +112,77 @@ const float* FrameStore::frame(int64_t abs, int b) const {
 
 // ---------------------------------------------------------------------------------------
 
+EncoderCacheLayout EncoderCacheLayout::of(const ConvEncoder& enc, const EncoderPlan& plan, int max_batch,
+                                          int max_windows) {
+  EncoderCacheLayout L;
+  const int64_t batch = max_batch, windows = max_windows;
+  L.max_batch = batch;
+  int64_t widest = 1;
+  for (int l = 0; l < 3; ++l) {
+    const kernels::ConvShape& s = enc.conv[l];
+    const RowPadding pad = l < 2 ? row_padding(enc.conv[l + 1]) : RowPadding{};
+    L.row_lead[l] = int64_t{pad.before} * s.out_c;
+    L.row_floats[l] = (int64_t{pad.before} + s.out_w + pad.after) * s.out_c;
+    // Persistent rows must survive until the window has slid past them (frames + a period);
+    // ephemeral ones only across one block.
+    L.persistent_rows[l] = int64_t{enc.frames} + 2 * int64_t{plan.period[l]} + windows + 1;
+    L.ephemeral_rows[l] = int64_t{plan.max_offset[l]} - plan.min_offset[l] + 1 + windows + 1;
+    L.edge_floats[l] = windows * plan.edge_rows[l] * batch * L.row_floats[l];
+    L.work = std::max(L.work, windows * s.out_t);
+    const RowPadding in_pad = row_padding(s);
+    L.zeros = std::max(L.zeros, (int64_t{in_pad.before} + s.in_w + in_pad.after) * s.in_c);
+    L.kernel_t = std::max<int64_t>(L.kernel_t, s.kernel_t);
+    widest = std::max<int64_t>(widest, s.out_w);
+    L.table_rows = std::max(L.table_rows, std::min<int64_t>(kGemmRowsPerCall, windows * s.out_t * batch * s.out_w));
+  }
+  L.table_rows = std::max(L.table_rows, widest);  // one (row, sequence) pair always fits
+  L.feature_rows = windows * batch * enc.conv[2].out_t;
+  return L;
+}
+
+// Row data, the rings' keys, the work lists, the GEMM row tables.
+int64_t EncoderCacheLayout::bytes() const {
+  int64_t floats = zeros, keys = 0;
+  for (int l = 0; l < 3; ++l) {
+    floats += (persistent_rows[l] + ephemeral_rows[l]) * max_batch * row_floats[l] + edge_floats[l];
+    keys += persistent_rows[l] + ephemeral_rows[l];
+  }
+  const int64_t pointers = table_rows * kernel_t + table_rows + feature_rows;
+  constexpr int64_t kWorkBytes = sizeof(int) * 2 + sizeof(float*);  // EncoderCache::Work
+  return floats * static_cast<int64_t>(sizeof(float)) + pointers * static_cast<int64_t>(sizeof(float*)) +
+         keys * static_cast<int64_t>(sizeof(int64_t)) + 3 * work * kWorkBytes;
+}
+
 EncoderCache::EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team)
     : enc_(enc),
       team_(team),
       plan_(make_encoder_plan(enc)),
+      layout_(EncoderCacheLayout::of(enc, plan_, max_batch, max_windows)),
       slope_(slope),
-      max_batch_(max_batch),
-      max_windows_(max_windows) {
-  size_t work = 0, zeros = 0;
-  int kernel_t = 1, widest = 1;
+      max_batch_(max_batch) {
+  static_assert(sizeof(Work) == sizeof(int) * 2 + sizeof(float*), "EncoderCacheLayout::bytes counts Work so");
+  const EncoderCacheLayout& L = layout_;
   for (int l = 0; l < 3; ++l) {
-    const kernels::ConvShape& s = enc.conv[l];
-    const RowPadding pad = l < 2 ? row_padding(enc.conv[l + 1]) : RowPadding{};
-    row_lead_[l] = pad.before * s.out_c;
-    row_floats_[l] = (pad.before + s.out_w + pad.after) * s.out_c;
-    const int range = plan_.max_offset[l] - plan_.min_offset[l] + 1;
-    // Persistent rows must survive until the window has slid past them (frames + a period);
-    // ephemeral ones only across one block.
-    persistent_[l].capacity = enc.frames + 2 * plan_.period[l] + max_windows + 1;
-    ephemeral_[l].capacity = range + max_windows + 1;
+    row_floats_[l] = static_cast<int>(L.row_floats[l]);
+    row_lead_[l] = static_cast<int>(L.row_lead[l]);
+    persistent_[l].capacity = static_cast<int>(L.persistent_rows[l]);
+    ephemeral_[l].capacity = static_cast<int>(L.ephemeral_rows[l]);
     for (Ring* ring : {&persistent_[l], &ephemeral_[l]}) {
       ring->data.resize(static_cast<size_t>(ring->capacity) * max_batch * row_floats_[l]);
       ring->key.assign(static_cast<size_t>(ring->capacity), -1);
     }
-    edges_[l].resize(static_cast<size_t>(max_windows) * plan_.edge_rows[l] * max_batch * row_floats_[l]);
-    work = std::max(work, static_cast<size_t>(max_windows) * s.out_t);
-    const RowPadding in_pad = row_padding(s);
-    zeros = std::max(zeros, static_cast<size_t>(in_pad.before + s.in_w + in_pad.after) * s.in_c);
-    kernel_t = std::max(kernel_t, s.kernel_t);
-    widest = std::max(widest, s.out_w);
-    table_rows_ = std::max(table_rows_, static_cast<int>(std::min<int64_t>(
-                                            kGemmRowsPerCall, int64_t{max_windows} * s.out_t * max_batch * s.out_w)));
+    edges_[l].resize(static_cast<size_t>(L.edge_floats[l]));
+    work_[l].reserve(static_cast<size_t>(L.work));
   }
-  table_rows_ = std::max(table_rows_, widest);  // one (row, sequence) pair always fits
-  zeros_.assign(zeros, 0.f);
-  a_table_.resize(static_cast<size_t>(table_rows_) * kernel_t);
-  c_table_.resize(static_cast<size_t>(table_rows_));
-  const size_t windows_rows = static_cast<size_t>(max_windows) * max_batch;
-  fc_table_.resize(windows_rows * enc.conv[2].out_t);
-  out_table_.resize(windows_rows);
-  for (auto& w : work_) w.reserve(work);
+  table_rows_ = static_cast<int>(L.table_rows);
+  zeros_.assign(static_cast<size_t>(L.zeros), 0.f);
+  a_table_.resize(static_cast<size_t>(L.table_rows * L.kernel_t));
+  c_table_.resize(static_cast<size_t>(L.table_rows));
+  fc_table_.resize(static_cast<size_t>(L.feature_rows));
 }
 
 int64_t EncoderCache::bytes_for(const ConvEncoder& enc, int max_batch, int max_windows) {
-  // The constructor's sizes, in the same order.
-  const EncoderPlan plan = make_encoder_plan(enc);
-  const int64_t batch = max_batch, windows = max_windows;
-  int64_t floats = 0, zeros = 0, table_rows = 0, keys = 0, work = 0;
-  int kernel_t = 1, widest = 1;
-  for (int l = 0; l < 3; ++l) {
-    const kernels::ConvShape& s = enc.conv[l];
-    const RowPadding pad = l < 2 ? row_padding(enc.conv[l + 1]) : RowPadding{};
-    const int64_t row_floats = int64_t{pad.before + s.out_w + pad.after} * s.out_c;
-    const int64_t persistent = int64_t{enc.frames} + 2 * int64_t{plan.period[l]} + windows + 1;
-    const int64_t ephemeral = int64_t{plan.max_offset[l]} - plan.min_offset[l] + 1 + windows + 1;
-    floats += (persistent + ephemeral) * batch * row_floats + windows * plan.edge_rows[l] * batch * row_floats;
-    keys += persistent + ephemeral;
-    work = std::max(work, windows * s.out_t);
-    const RowPadding in_pad = row_padding(s);
-    zeros = std::max(zeros, int64_t{in_pad.before + s.in_w + in_pad.after} * s.in_c);
-    kernel_t = std::max(kernel_t, s.kernel_t);
-    widest = std::max(widest, s.out_w);
-    table_rows = std::max(table_rows, std::min<int64_t>(kGemmRowsPerCall, windows * s.out_t * batch * s.out_w));
-  }
-  table_rows = std::max<int64_t>(table_rows, widest);
-  const int64_t tables = table_rows * kernel_t + table_rows + windows * batch * enc.conv[2].out_t + windows * batch;
-  return (floats + zeros) * static_cast<int64_t>(sizeof(float)) + tables * static_cast<int64_t>(sizeof(float*)) +
-         keys * static_cast<int64_t>(sizeof(int64_t)) + 3 * work * static_cast<int64_t>(sizeof(Work));
+  return EncoderCacheLayout::of(enc, make_encoder_plan(enc), max_batch, max_windows).bytes();
 }
 
 void EncoderCache::forget_all() {
@@ -192,8 +196,7 @@ void EncoderCache::forget_predictions() {
   for (int l = 0; l < 3; ++l) std::fill(ephemeral_[l].key.begin(), ephemeral_[l].key.end(), -1);
 }
 
-// Every buffer the constructor allocates: row data, the rings' keys, the work lists, the
-// GEMM row tables (what bytes_for counts from the config alone).
+// What the constructor allocated, measured (bytes_for() counts the same from the layout).
 size_t EncoderCache::bytes() const {
   size_t n = zeros_.size(), keys = 0, work = 0;
   for (int l = 0; l < 3; ++l) {
@@ -201,7 +204,7 @@ size_t EncoderCache::bytes() const {
     keys += persistent_[l].key.size() + ephemeral_[l].key.size();
     work += work_[l].capacity();
   }
-  const size_t tables = a_table_.size() + c_table_.size() + fc_table_.size() + out_table_.size();
+  const size_t tables = a_table_.size() + c_table_.size() + fc_table_.size();
   return n * sizeof(float) + tables * sizeof(float*) + keys * sizeof(int64_t) + work * sizeof(Work);
 }
 
@@ -310,28 +313,9 @@ RowPieces EncoderCache::features(const FrameStore& frames, const int64_t* starts
   return {fc_table_.data(), rows};
 }
 
-void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out) {
-  encode(frames, starts, n, batch, enc_.fc, out);
-}
-
-void EncoderCache::encode(const FrameStore& frames, const int64_t* starts, int n, int batch, const DenseLayer& fc,
-                          float* out) {
-  const RowPieces in = features(frames, starts, n, batch);
-  macs_ += static_cast<int64_t>(n) * batch * fc.in * fc.out;
-  for (int i = 0; i < n * batch; ++i) out_table_[i] = out + static_cast<size_t>(i) * fc.out;
-  parallel_packed_gemm_rows(team_, n * batch, in.pieces, in.segments, fc.weight, out_table_.data(), false,
-                            {fc.bias.data(), false, 0.f});
-}
-
 // ---------------------------------------------------------------------------------------
 
 namespace {
-
-// Windows encoded together: z_short of window s reads frames up to last_frame_read of the
-// window, so the next `window - last_frame_read` windows only need frames already known.
-int block_size(const Model::Impl& m) {
-  return std::max(1, m.config.window - make_encoder_plan(m.short_encoder).last_frame_read);
-}
 
 // Both encoders' conv1 read the same frames.
 RowPadding frame_padding(const Model::Impl& m) {
@@ -341,97 +325,130 @@ RowPadding frame_padding(const Model::Impl& m) {
 
 }  // namespace
 
+ForecastEngine::Layout ForecastEngine::Layout::of(const Model::Impl& m, int max_batch) {
+  const Config& c = m.config;
+  const EncoderPlan short_plan = make_encoder_plan(m.short_encoder);
+  Layout L;
+  // Windows encoded together: z_short of window s reads frames up to last_frame_read of the
+  // window, so the next `window - last_frame_read` windows only need frames already known.
+  L.block = std::max(1, c.window - short_plan.last_frame_read);
+  L.dim = c.input_dim;
+  L.frame_pad = frame_padding(m);
+  L.observed_frames = c.seed_length;
+  L.predicted_frames = c.window + L.block + 1;
+  const int64_t batch = max_batch;
+  L.rows = L.block * batch;
+  // A head's intermediate rows (the encoder's fc where it is not folded) or z_long and the
+  // class logits (classify): the wider of the two.
+  L.z = std::max(batch * m.long_encoder.fc.out, L.rows * c.hidden);
+  L.base = batch * c.decoder_hidden;
+  L.h = L.rows * c.decoder_hidden;
+  L.x = L.rows * c.input_dim;
+  L.long_cache = EncoderCacheLayout::of(m.long_encoder, make_encoder_plan(m.long_encoder), max_batch, 1);
+  L.short_cache = EncoderCacheLayout::of(m.short_encoder, short_plan, max_batch, L.block);
+  return L;
+}
+
+// The frame store, the two caches, the decoder's vectors and their row tables.
+int64_t ForecastEngine::Layout::bytes() const {
+  const int64_t batch = long_cache.max_batch;
+  const int64_t frame_floats =
+      (int64_t{observed_frames} + predicted_frames) * batch * (int64_t{frame_pad.before} + dim + frame_pad.after);
+  const int64_t floats = frame_floats + z + base + h + x;
+  const int64_t pointers = rows + batch + rows + rows;  // z_rows_, base_rows_, h_rows_, x_rows_
+  return floats * static_cast<int64_t>(sizeof(float)) + pointers * static_cast<int64_t>(sizeof(float*)) +
+         block * static_cast<int64_t>(sizeof(int64_t)) + long_cache.bytes() + short_cache.bytes();
+}
+
 ForecastEngine::ForecastEngine(const Model::Impl& model, int max_batch, WorkerPool* team)
     : m_(model),
       team_(team),
       max_batch_(max_batch),
-      block_(block_size(model)),
-      frames_(model.config.input_dim, frame_padding(model), max_batch, model.config.seed_length,
-              model.config.window + block_ + 1),
+      layout_(Layout::of(model, max_batch)),
+      frames_(model.config.input_dim, layout_.frame_pad, max_batch, layout_.observed_frames, layout_.predicted_frames),
       long_(model.long_encoder, model.config.leaky_slope, max_batch, 1, team),
-      short_(model.short_encoder, model.config.leaky_slope, max_batch, block_, team) {
+      short_(model.short_encoder, model.config.leaky_slope, max_batch, layout_.block, team) {
   const Config& c = m_.config;
-  const size_t b = static_cast<size_t>(max_batch);
-  z_long_.resize(b * m_.long_encoder.fc.out);
-  z_short_.resize(block_ * b * c.hidden);
-  decoder_base_.resize(b * c.decoder_hidden);
-  decoder_h_.resize(block_ * b * c.decoder_hidden);
-  x_hat_.resize(block_ * b * c.input_dim);
-  decoder_h_rows_.reserve(block_ * b);  // exactly: bytes_for counts this many
-  for (size_t i = 0; i < block_ * b; ++i) decoder_h_rows_.push_back(decoder_h_.data() + i * c.decoder_hidden);
-  starts_.resize(static_cast<size_t>(block_));
+  z_.resize(static_cast<size_t>(layout_.z));
+  decoder_base_.resize(static_cast<size_t>(layout_.base));
+  decoder_h_.resize(static_cast<size_t>(layout_.h));
+  x_hat_.resize(static_cast<size_t>(layout_.x));
+  const size_t rows = static_cast<size_t>(layout_.rows);
+  z_rows_.resize(rows);  // set per call: their stride is the step's width
+  base_rows_.resize(static_cast<size_t>(max_batch));
+  for (size_t b = 0; b < base_rows_.size(); ++b) base_rows_[b] = decoder_base_.data() + b * c.decoder_hidden;
+  h_rows_.resize(rows);
+  x_rows_.resize(rows);
+  for (size_t i = 0; i < rows; ++i) {
+    h_rows_[i] = decoder_h_.data() + i * c.decoder_hidden;
+    x_rows_[i] = x_hat_.data() + i * c.input_dim;
+  }
+  starts_.resize(static_cast<size_t>(layout_.block));
 }
 
 size_t ForecastEngine::bytes() const {
-  return frames_.bytes() + long_.bytes() + short_.bytes() +
-         (z_long_.size() + z_short_.size() + decoder_base_.size() + decoder_h_.size() + x_hat_.size()) * sizeof(float) +
-         decoder_h_rows_.capacity() * sizeof(float*) + starts_.capacity() * sizeof(int64_t);
+  const size_t floats = z_.size() + decoder_base_.size() + decoder_h_.size() + x_hat_.size();
+  const size_t pointers = z_rows_.capacity() + base_rows_.capacity() + h_rows_.capacity() + x_rows_.capacity();
+  return frames_.bytes() + long_.bytes() + short_.bytes() + floats * sizeof(float) + pointers * sizeof(float*) +
+         starts_.capacity() * sizeof(int64_t);
 }
 
 int64_t ForecastEngine::bytes_for(const Model::Impl& model, int max_batch) {
-  // The constructor's sizes: frame store, the two caches, the decoder's vectors.
-  const Config& c = model.config;
-  const int64_t block = block_size(model), batch = max_batch;
-  const RowPadding pad = frame_padding(model);
-  const int64_t frames =
-      (int64_t{c.seed_length} + c.window + block + 1) * batch * (int64_t{pad.before} + c.input_dim + pad.after);
-  // z_long holds the long-term FC's outputs: hidden + the class logits.
-  const int64_t vectors = batch * (int64_t{c.hidden} + static_cast<int64_t>(c.classes.size())) +
-                          block * batch * c.hidden + batch * c.decoder_hidden + block * batch * c.decoder_hidden +
-                          block * batch * c.input_dim;
-  return (frames + vectors) * static_cast<int64_t>(sizeof(float)) +
-         block * batch * static_cast<int64_t>(sizeof(float*)) + block * static_cast<int64_t>(sizeof(int64_t)) +
-         EncoderCache::bytes_for(model.long_encoder, max_batch, 1) +
-         EncoderCache::bytes_for(model.short_encoder, max_batch, static_cast<int>(block));
+  return Layout::of(model, max_batch).bytes();
 }
 
+void ForecastEngine::dense(const DenseStep& step, RowPieces in, int rows, float* const* out, bool accumulate,
+                           bool leaky) {
+  dense_macs_ += static_cast<int64_t>(rows) * step.weight->k * step.weight->n;
+  parallel_packed_gemm_rows(team_, rows, in.pieces, in.segments, *step.weight, out, accumulate,
+                            {step.bias, leaky, m_.config.leaky_slope});
+}
+
+void ForecastEngine::run_head(const std::vector<DenseStep>& head, RowPieces features, int rows, float* const* out,
+                              bool accumulate, bool leaky) {
+  RowPieces in = features;
+  if (head.size() == 2) {
+    const size_t width = static_cast<size_t>(head[0].weight->n);
+    for (int r = 0; r < rows; ++r) z_rows_[r] = z_.data() + r * width;
+    dense(head[0], in, rows, z_rows_.data(), false, false);
+    in = {z_rows_.data(), 1};  // the next step reads the first weight.k floats of each row
+  }
+  dense(head.back(), in, rows, out, accumulate, leaky);
+}
+
+// The forward pass of docs/MODEL.md for `batch` sequences whose seed starts at absolute frame
+// `first_frame` (its frames in frames_), horizon frames out.
 void ForecastEngine::run(int64_t first_frame, int batch, int horizon, float* raw_out) {
   const Config& c = m_.config;
-  const int D = c.input_dim, H = c.hidden, dec = c.decoder_hidden;
+  const ForwardPlan& plan = m_.plan;
+  const int D = c.input_dim;
 
-  // fc1's z_long part and bias, the same for every step, once per forecast.
+  // Long-term encoder, once: fc1's z_long part of every step's pre-activation, biases included.
   starts_[0] = first_frame;
-  const bool folded = m_.short_fc1.in > 0;
-  if (m_.long_fc1.in > 0) {  // straight from the long encoder's features (z_long is never formed)
-    long_.encode(frames_, starts_.data(), 1, batch, m_.long_fc1, decoder_base_.data());
-  } else {  // z_long (and the class logits past `hidden`), then fc1's z_long half
-    long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
-    const int zl = m_.long_encoder.fc.out;
-    decoder_macs_ += static_cast<int64_t>(batch) * H * dec;
-    parallel_packed_gemm(team_, batch, z_long_.data(), zl, m_.decoder_fc1_long.weight, decoder_base_.data(), dec, false,
-                         {folded ? m_.fc1_folded_bias.data() : m_.decoder_fc1_long.bias.data(), false, 0.f});
-  }
+  run_head(plan.long_head, long_.features(frames_, starts_.data(), 1, batch), batch, base_rows_.data(), false, false);
 
   const int64_t first_window = first_frame + c.seed_length - c.window;
   const int64_t first_predicted = first_frame + c.seed_length;
   const size_t out_stride = static_cast<size_t>(horizon) * c.raw_dim;
   for (int step = 0; step < horizon;) {
-    const int n = std::min(block_, horizon - step);
+    // A block of n windows, each one frame later than the one before.
+    const int n = std::min(layout_.block, horizon - step);
+    const int rows = n * batch;
     for (int i = 0; i < n; ++i) starts_[i] = first_window + step + i;
-    // h = leaky_relu(fc1(concat(z_long, z_short))), x_hat = fc2(h) + last frame.
+
+    // Short-term encoder and decoder: h = leaky_relu(fc1(concat(z_long, z_short))), x_hat = fc2(h).
+    const RowPieces features = short_.features(frames_, starts_.data(), n, batch);
     for (int i = 0; i < n; ++i)
-      std::memcpy(decoder_h_.data() + static_cast<size_t>(i) * batch * dec, decoder_base_.data(),
-                  sizeof(float) * batch * dec);
-    const kernels::Epilogue leaky{nullptr, true, c.leaky_slope};
-    if (folded) {  // z_short is never formed: features * (short.fc * fc1's z_short half)
-      const RowPieces features = short_.features(frames_, starts_.data(), n, batch);
-      decoder_macs_ += static_cast<int64_t>(n) * batch * m_.short_fc1.in * dec;
-      parallel_packed_gemm_rows(team_, n * batch, features.pieces, features.segments, m_.short_fc1.weight,
-                                decoder_h_rows_.data(), /*accumulate=*/true, leaky);
-    } else {
-      short_.encode(frames_, starts_.data(), n, batch, z_short_.data());
-      decoder_macs_ += static_cast<int64_t>(n) * batch * H * dec;
-      parallel_packed_gemm(team_, n * batch, z_short_.data(), H, m_.decoder_fc1_short.weight, decoder_h_.data(), dec,
-                           /*accumulate=*/true, leaky);
-    }
-    decoder_macs_ += static_cast<int64_t>(n) * batch * dec * D;
-    parallel_packed_gemm(team_, n * batch, decoder_h_.data(), dec, m_.decoder_fc2.weight, x_hat_.data(), D, false,
-                         {m_.decoder_fc2.bias.data(), false, 0.f});
-    // The residual chains the block's frames in order: frame t = decoder(t) + frame t-1.
+      std::memcpy(h_rows_[static_cast<size_t>(i) * batch], decoder_base_.data(),
+                  sizeof(float) * batch * c.decoder_hidden);
+    run_head(plan.short_head, features, rows, h_rows_.data(), /*accumulate=*/true, /*leaky=*/true);
+    dense(plan.fc2, {h_rows_.data(), 1}, rows, x_rows_.data(), false, false);
+
+    // Residual: frame t = x_hat(t) + frame t-1, in order through the block.
     for (int i = 0; i < n; ++i) {
       const int64_t abs = first_predicted + step + i;
       for (int b = 0; b < batch; ++b) {
-        float* x = x_hat_.data() + (static_cast<size_t>(i) * batch + b) * D;
+        float* x = x_rows_[static_cast<size_t>(i) * batch + b];
         const float* last = frames_.frame(abs - 1, b);
         for (int j = 0; j < D; ++j) x[j] += last[j];
         std::memcpy(frames_.predicted_frame(abs, b), x, sizeof(float) * D);
@@ -464,9 +481,12 @@ void ForecastEngine::classify(const float* raw_seeds, int batch, float* probabil
                         frames_.observed_frame(t, b));
   long_.forget_all();
   starts_[0] = 0;
-  long_.encode(frames_, starts_.data(), 1, batch, z_long_.data());
+  // z_long and the class logits past `hidden`, one row per sequence.
+  const size_t width = static_cast<size_t>(m_.plan.classes.weight->n);
+  for (int b = 0; b < batch; ++b) z_rows_[b] = z_.data() + b * width;
+  dense(m_.plan.classes, long_.features(frames_, starts_.data(), 1, batch), batch, z_rows_.data(), false, false);
   for (int b = 0; b < batch; ++b) {
-    const float* logits = z_long_.data() + static_cast<size_t>(b) * m_.long_encoder.fc.out + c.hidden;
+    const float* logits = z_rows_[b] + c.hidden;
     float* p = probabilities + static_cast<size_t>(b) * k;
     const float top = *std::max_element(logits, logits + k);
     double sum = 0.0;

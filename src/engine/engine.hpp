@@ -80,22 +80,39 @@ struct RowPieces {
   int segments = 0;
 };
 
+// Sizes of every buffer an EncoderCache holds, from its encoder and limits alone: the
+// constructor allocates these, and bytes_for() adds them up without allocating (int64:
+// Model::load's config limits keep every product far from overflowing).
+struct EncoderCacheLayout {
+  std::array<int64_t, 3> row_floats{};  // a stored row: the next layer's padding around out_w x out_c
+  std::array<int64_t, 3> row_lead{};    // floats of padding before a stored row's first column
+  std::array<int64_t, 3> persistent_rows{}, ephemeral_rows{};  // ring capacities
+  std::array<int64_t, 3> edge_floats{};                        // edge rows of every window
+  int64_t max_batch = 0;
+  int64_t zeros = 0;         // floats of a padding input row
+  int64_t table_rows = 0;    // GEMM rows per call
+  int64_t kernel_t = 1;      // pieces of a GEMM row, at most
+  int64_t work = 0;          // rows a layer may list per call
+  int64_t feature_rows = 0;  // entries of the feature table (windows x sequences x conv3 rows)
+
+  static EncoderCacheLayout of(const ConvEncoder& enc, const EncoderPlan& plan, int max_batch, int max_windows);
+  int64_t bytes() const;
+};
+
+// An encoder's three conv layers over windows of frames, every row computed once and kept
+// while a window still needs it. The fully connected layer after them is the caller's: it
+// gets the conv features (features()).
 class EncoderCache {
  public:
   // `team`, when given, splits each GEMM's output columns over its threads (batch 1).
   EncoderCache(const ConvEncoder& enc, float slope, int max_batch, int max_windows, WorkerPool* team = nullptr);
-  // What bytes() of such a cache returns, computed without building it (int64 arithmetic:
-  // Model::load's config limits keep every product far from overflowing).
+  // What bytes() of such a cache returns, computed without building it.
   static int64_t bytes_for(const ConvEncoder& enc, int max_batch, int max_windows);
   void forget_all();          // new, unrelated frames (a new seed)
   void forget_predictions();  // a new forecast over the same observed frames
-  // Encoder outputs for windows starting at absolute frames starts[0..n) (n <= max_windows):
-  // out[(i * batch + b) * fc.out ...].
-  void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, float* out);
-  // The same with another fully connected layer over the same features (Model::Impl::long_fc1).
-  void encode(const FrameStore& frames, const int64_t* starts, int n, int batch, const DenseLayer& fc, float* out);
-  // The same windows' conv features before the FC, row i * batch + b of fc.in floats, as the
-  // last conv layer's rows where they are cached; valid until the next call.
+  // The conv features of the windows starting at absolute frames starts[0..n) (n <= max_windows),
+  // row i * batch + b of enc.fc.in floats in (time, dim, channel) order, as the last conv
+  // layer's rows where they are cached; valid until the next call.
   RowPieces features(const FrameStore& frames, const int64_t* starts, int n, int batch);
   size_t bytes() const;
   int64_t rows_computed() const { return rows_computed_; }  // conv rows, summed over layers
@@ -112,7 +129,6 @@ class EncoderCache {
     float* dest;  // row data of sequence 0; sequence b at dest + b * row_stride
   };
 
-  float* slot(Ring& ring, int layer, int64_t key);
   const float* row_of(int layer, const int64_t* starts, int window, int row, int b) const;
   // Input row t of `layer`, at its padded start (pad_w columns before its first column).
   const float* input_row(const FrameStore& frames, int layer, const int64_t* starts, int window, int t, int b) const;
@@ -124,18 +140,18 @@ class EncoderCache {
   const ConvEncoder& enc_;
   WorkerPool* team_;
   EncoderPlan plan_;
+  EncoderCacheLayout layout_;
   float slope_;
-  int max_batch_, max_windows_;
-  std::array<int, 3> row_floats_{};  // a stored row: the next layer's padding around out_w x out_c
-  std::array<int, 3> row_lead_{};    // floats of padding before a stored row's first column
+  int max_batch_;
+  std::array<int, 3> row_floats_{}, row_lead_{};  // layout_'s, as the ints the row arithmetic uses
   std::array<Ring, 3> persistent_, ephemeral_;
   std::array<AlignedFloats, 3> edges_;  // max_windows x edge_rows x max_batch x row_floats
   std::array<std::vector<Work>, 3> work_;
   std::vector<float> zeros_;  // a padding input row
   int table_rows_ = 0;        // GEMM rows per call
   std::vector<const float*> a_table_, fc_table_;
-  std::vector<float*> c_table_, out_table_;
-  int64_t observed_ = 0;  // frames.observed() of the current encode()
+  std::vector<float*> c_table_;
+  int64_t observed_ = 0;  // frames.observed() of the current features()
   int64_t rows_computed_ = 0;
   int64_t macs_ = 0;
 };
@@ -160,25 +176,50 @@ class ForecastEngine {
   // What bytes() of an engine for max_batch sequences returns, computed without allocating:
   // Model::load and the Forecaster constructor check it against their limits first.
   static int64_t bytes_for(const Model::Impl& model, int max_batch);
-  int block() const { return block_; }
+  int block() const { return layout_.block; }
   int max_batch() const { return max_batch_; }
   const Model::Impl& model() const { return m_; }
   int64_t rows_computed() const { return long_.rows_computed() + short_.rows_computed(); }
-  // Multiply-adds executed since construction (conv rows actually computed, FCs, decoder).
-  int64_t multiply_adds() const { return long_.multiply_adds() + short_.multiply_adds() + decoder_macs_; }
+  // Multiply-adds executed since construction (conv rows actually computed, dense layers).
+  int64_t multiply_adds() const { return long_.multiply_adds() + short_.multiply_adds() + dense_macs_; }
 
  private:
+  // Every buffer's size, from the model's geometry and config alone (not from how Model::load
+  // folded its layers, which bytes_for() runs before): allocated by the constructor, added up
+  // by bytes_for().
+  struct Layout {
+    int block = 1;  // windows encoded together
+    int dim = 0;    // input_dim: floats of a normalized frame
+    RowPadding frame_pad;
+    int observed_frames = 0, predicted_frames = 0;  // frame store capacities
+    int64_t z = 0;         // floats: a head's intermediate rows, or z_long and the class logits
+    int64_t base = 0;      // floats: fc1's z_long part, one row per sequence
+    int64_t h = 0, x = 0;  // floats: the decoder's rows, one per window and sequence
+    int64_t rows = 0;      // window x sequence rows of a block
+    EncoderCacheLayout long_cache, short_cache;
+
+    static Layout of(const Model::Impl& model, int max_batch);
+    int64_t bytes() const;
+  };
+
   void run(int64_t first_frame, int batch, int horizon, float* raw_out);
+  // One dense step over `rows` input rows: out = in * weight + bias (+ out when accumulate).
+  void dense(const DenseStep& step, RowPieces in, int rows, float* const* out, bool accumulate, bool leaky);
+  // An encoder's features through one head of the plan (ForwardPlan): the step before the
+  // last, if any, writes z_; the last writes `out`.
+  void run_head(const std::vector<DenseStep>& head, RowPieces features, int rows, float* const* out, bool accumulate,
+                bool leaky);
 
   const Model::Impl& m_;
   WorkerPool* team_;
-  int max_batch_, block_;
+  int max_batch_;
+  Layout layout_;
   FrameStore frames_;
   EncoderCache long_, short_;
-  AlignedFloats z_long_, z_short_, decoder_base_, decoder_h_, x_hat_;
-  std::vector<float*> decoder_h_rows_;
+  AlignedFloats z_, decoder_base_, decoder_h_, x_hat_;
+  std::vector<float*> z_rows_, base_rows_, h_rows_, x_rows_;
   std::vector<int64_t> starts_;
-  int64_t decoder_macs_ = 0;
+  int64_t dense_macs_ = 0;
 };
 
 }  // namespace convmotion

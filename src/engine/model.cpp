@@ -371,6 +371,29 @@ void fold_long_fc_into_fc1(Model::Impl* m) {
   f.bias.assign(bias.begin(), bias.end());
 }
 
+// The layers each step of the forward pass runs through, now that folding is decided.
+ForwardPlan resolve_forward_plan(const Model::Impl& m) {
+  const auto step = [](const DenseLayer& d, const std::vector<float>& bias) {
+    return DenseStep{&d.weight, bias.empty() ? nullptr : bias.data()};
+  };
+  const bool short_folded = m.short_fc1.in > 0;
+  ForwardPlan p;
+  if (m.long_fc1.in > 0) {
+    p.long_head = {step(m.long_fc1, m.long_fc1.bias)};
+  } else {  // z_long (and the class logits past `hidden`, which fc1 does not read), then fc1's half
+    p.long_head = {step(m.long_encoder.fc, m.long_encoder.fc.bias),
+                   step(m.decoder_fc1_long, short_folded ? m.fc1_folded_bias : m.decoder_fc1_long.bias)};
+  }
+  if (short_folded) {
+    p.short_head = {step(m.short_fc1, {})};
+  } else {
+    p.short_head = {step(m.short_encoder.fc, m.short_encoder.fc.bias), step(m.decoder_fc1_short, {})};
+  }
+  p.fc2 = step(m.decoder_fc2, m.decoder_fc2.bias);
+  p.classes = step(m.long_encoder.fc, m.long_encoder.fc.bias);
+  return p;
+}
+
 int64_t encoder_macs(const ConvEncoder& e) {
   int64_t macs = 0;
   for (const auto& s : e.conv) macs += static_cast<int64_t>(s.positions()) * s.patch() * s.out_c;
@@ -519,6 +542,8 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
                           &impl->decoder_fc2.weight, &lo.conv_weight[0], &lo.conv_weight[1], &lo.conv_weight[2],
                           &impl->long_fc1.weight, &lo.fc.weight, &impl->decoder_fc1_long.weight, &sh.fc.weight,
                           &impl->decoder_fc1_short.weight});
+
+  impl->plan = resolve_forward_plan(*impl);
 
   Normalizer& norm = impl->norm;
   norm.mean = finite_f32(f, "norm.mean");

@@ -29,7 +29,29 @@ struct ConvEncoder {
   DenseLayer fc;
 };
 
+// A fully connected layer as a step of the forward plan: y = x * weight (+ bias), x being the
+// first weight->k floats of each input row.
+struct DenseStep {
+  const kernels::PackedMatrix* weight = nullptr;
+  const float* bias = nullptr;  // or none
+};
+
+// The forward pass as the engine runs it, resolved by Model::load once it has decided which
+// fully connected layers to multiply together (see short_fc1 and long_fc1 below). Each
+// encoder's conv features reach fc1's pre-activation through a head of one step (folded) or
+// two (the encoder's fc, then fc1's half for it).
+struct ForwardPlan {
+  std::vector<DenseStep> long_head;   // long features -> fc1's z_long part, with every bias of fc1
+  std::vector<DenseStep> short_head;  // short features -> fc1's z_short part, no bias
+  DenseStep fc2;                      // h -> x_hat
+  DenseStep classes;                  // long features -> z_long and the class logits (classify)
+};
+
 struct Model::Impl {
+  Impl() = default;
+  Impl(const Impl&) = delete;  // plan points into the members
+  Impl& operator=(const Impl&) = delete;
+
   std::string path;
   Config config;
   std::vector<TensorInfo> tensors;
@@ -54,6 +76,7 @@ struct Model::Impl {
   // part and z_long itself is never formed. No class-logit columns: classification runs
   // long_encoder.fc. Empty (long_fc1.in == 0) when folding would cost more.
   DenseLayer long_fc1;  // long features x decoder_hidden
+  ForwardPlan plan;
   Normalizer norm;
 };
 
