@@ -16,7 +16,10 @@
 namespace convmotion::kernels {
 
 constexpr int kPanel = 16;
-constexpr int kTileRows = 8;  // rows of the vector kernel's full tile
+// The AVX-512 body's full tile: 8 rows x panels_per_tile(rows) panels. Threads splitting a
+// GEMM (thread_pool.cpp) split its rows in multiples of 8 and its panels in groups of that
+// width, whichever body runs.
+constexpr int kTileRows = 8;
 
 struct PackedMatrix {
   int k = 0, n = 0;
@@ -34,30 +37,9 @@ struct Epilogue {
   float slope = 0.f;
 };
 
-// Panels the vector kernel's tiles span for a call of `rows` rows (1, 2 or 3 rows take 8, 4
+// Panels the AVX-512 body's tiles span for a call of `rows` rows (1, 2 or 3 rows take 8, 4
 // and 4 panels at a time so that each tile still runs 8 independent chains; more take 2).
-// Threads splitting a GEMM's panels split it in groups of this many.
 constexpr int panels_per_tile(int rows) { return rows <= 1 ? 8 : rows <= 3 ? 4 : 2; }
-
-// How the vector bodies cut m rows into tiles of at most full_rows: full tiles, except that
-// a remainder of 1-3 rows is merged with the last full tile into two tiles of near-equal
-// height, so that no tile is a latency-bound 2-6 chains. Calls tile(first_row, rows) in
-// order. (ISA-free, so both bodies share it.)
-template <class Tile>
-inline void split_rows(int m, int full_rows, Tile&& tile) {
-  const int rest = m % full_rows;
-  const int full = (m > full_rows && rest > 0 && rest < 4) ? m / full_rows - 1 : m / full_rows;
-  int i = 0;
-  for (; i < full * full_rows; i += full_rows) tile(i, full_rows);
-  int left = m - i;
-  if (left > full_rows) {
-    const int first = (left + 1) / 2;
-    tile(i, first);
-    i += first;
-    left -= first;
-  }
-  if (left > 0) tile(i, left);
-}
 
 // b is K x N row-major.
 PackedMatrix pack_b(const float* b, int k, int n);

@@ -4,26 +4,17 @@
 
 #include <algorithm>
 
-#include "kernels/packed_gemm.hpp"
+#include "kernels/packed_gemm_driver.hpp"
 
 namespace convmotion::kernels {
 namespace {
 
-// Eight rows x two panels: 16 accumulators + 2 panel loads + 1 broadcast of the 32
-// registers, 16 multiply-adds per 10 loads (measured 3-4 % above six rows, twelve spill).
-// Fewer rows take more panels, so that a tile still has at least 8 independent chains to
-// cover the multiply-add latency: one row (a GEMV) runs 8 panels, two or three run 4.
-constexpr int kKChunk = 256;
-
-// R rows x P panels of C, columns [col, col + 16 P): multiply-adds k0 <= k < k1 of each
-// element's chain, resumed from C unless the chain starts here without `accumulate`. The
-// chunk that finishes the chain applies the epilogue; others store the partial sums.
-// `last_mask` selects the valid columns of the last panel; a holds R x segments piece
-// pointers, c R row pointers, b the first panel (the others follow panel_floats apart).
+// R rows x P panels (TileArgs in packed_gemm_driver.hpp, unpacked into registers);
+// `last_mask` selects the valid columns of the last panel.
 template <int R, int P>
-inline void tile(const float* const* a, int segments, int seg_len, const float* b, size_t panel_floats, float* const* c,
-                 int col, bool accumulate, __mmask16 last_mask, const float* bias, bool leaky, float slope, int k0,
-                 int k1, bool finish) {
+inline void tile_body(const float* const* a, int segments, int seg_len, const float* b, size_t panel_floats,
+                      float* const* c, int col, bool accumulate, __mmask16 last_mask, const float* bias, bool leaky,
+                      float slope, int k0, int k1, bool finish) {
   __m512 acc[R][P];
   for (int r = 0; r < R; ++r)
     for (int q = 0; q < P; ++q) {
@@ -37,8 +28,7 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
     for (int r = 0; r < R; ++r) ar[r] = a[r * segments + s];
     const float* bs = b + s * seg_floats;
     // Unrolled so that the R row pointers advance once per 4 steps, not every step: their
-    // increments otherwise compete with the multiply-adds for ports (measured ~5 % faster
-    // at batch 1 and 64; 8 is no better, 2 half as good).
+    // increments otherwise compete with the multiply-adds for ports.
 #pragma GCC unroll 4
     for (int kk = lo; kk < hi; ++kk) {
       __m512 v[P];
@@ -73,107 +63,27 @@ inline void tile(const float* const* a, int segments, int seg_len, const float* 
   }
 }
 
-struct TileArgs {
-  int segments, seg_len;
-  const float* b;
-  size_t panel_floats;
-  int col;
-  bool accumulate;
-  __mmask16 mask;
-  const float* bias;
-  bool leaky;
-  float slope;
-  int k0, k1;
-  bool finish;
+// 32 registers: a full tile is eight rows x two panels (16 accumulators, 2 panel loads and
+// 1 broadcast). Fewer rows take more panels, so that a tile still has at least 8 independent
+// chains to cover the multiply-add latency: one row (a GEMV) runs 8 panels, two or three 4.
+struct Avx512 {
+  static constexpr int kTileRows = kernels::kTileRows;
+  static constexpr int kFullPanels = 2;
+  static constexpr int kMaxPanels = 8;
+  static constexpr int kKChunk = 256;  // 256 x 16 floats of a pair of panels: 32 KiB, L1
+  static constexpr int panels(int rows) { return panels_per_tile(rows); }
+  template <int R, int P>
+  static void tile(const float* const* a, float* const* c, const TileArgs& t) {
+    tile_body<R, P>(a, t.segments, t.seg_len, t.b, t.panel_floats, c, t.col, t.accumulate,
+                    static_cast<__mmask16>((1u << t.last_cols) - 1u), t.bias, t.leaky, t.slope, t.k0, t.k1, t.finish);
+  }
 };
-
-template <int R, int P>
-void run_tile(const float* const* a, float* const* c, const TileArgs& t) {
-  tile<R, P>(a, t.segments, t.seg_len, t.b, t.panel_floats, c, t.col, t.accumulate, t.mask, t.bias, t.leaky, t.slope,
-             t.k0, t.k1, t.finish);
-}
-
-// A tile of r <= MaxR rows (MaxR * P accumulators fit the 32 registers).
-template <int P, int MaxR>
-void tile_of(int r, const float* const* a, float* const* c, const TileArgs& t) {
-  if constexpr (MaxR > 1) {
-    if (r < MaxR) return tile_of<P, MaxR - 1>(r, a, c, t);
-  }
-  run_tile<MaxR, P>(a, c, t);
-}
-
-// Rows in tiles of kTileRows. A remainder of 1-3 rows would make a latency-bound tile of 2-6
-// chains: it is merged with the last full tile into two tiles of 4-6 rows instead. Wide
-// tiles (P > 2, for calls of 1-3 rows) take at most 8 / P + 1 rows.
-template <int P>
-void rows(int m, const float* const* a, float* const* c, const TileArgs& t) {
-  if constexpr (P > 2) {
-    constexpr int kRows = P == 4 ? 3 : 1;
-    for (int i = 0; i < m; i += kRows)
-      tile_of<P, kRows>(std::min(kRows, m - i), a + static_cast<size_t>(i) * t.segments, c + i, t);
-  } else {
-    split_rows(m, kTileRows,
-               [&](int i, int r) { tile_of<P, kTileRows>(r, a + static_cast<size_t>(i) * t.segments, c + i, t); });
-  }
-}
 
 }  // namespace
 
 void packed_gemm_rows_avx512(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
                              bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
-  const size_t panel_floats = static_cast<size_t>(b.k) * kPanel;
-  const int seg_len = b.k / segments;
-  // Rows in blocks of about 256 KiB of A (L2), panels a tile's width at a time: the tile's
-  // panels are reused by every tile of the block, and the tile's rows stay in L1.
-  const int row_block =
-      std::max(kTileRows, static_cast<int>((size_t{1} << 16) / std::max(1, b.k)) / kTileRows * kTileRows);
-  for (int i0 = 0; i0 < m; i0 += row_block) {
-    const int mb = std::min(row_block, m - i0);
-    const float* const* ai = a + static_cast<size_t>(i0) * segments;
-    float* const* ci = c + i0;
-    const int width = panels_per_tile(mb);
-    // Where several tiles share their panels, the panels are taken kKChunk rows of K at a
-    // time (32 KiB for a pair: it stays in L1 for all the block's tiles); partial sums wait
-    // in C, so every chain is still k = 0, 1, ..., K-1 in order. A single tile streams B
-    // once anyway.
-    const int kc = mb > kTileRows ? kKChunk : b.k;
-    for (int k0 = 0; k0 < b.k; k0 += kc) {
-      const int k1 = std::min(b.k, k0 + kc);
-      const bool resume = k0 > 0 || accumulate, finish = k1 == b.k;
-      for (int p = panel_begin; p < panel_end;) {
-        int P = width;
-        while (P > panel_end - p) P /= 2;
-        const int last_cols = std::min(kPanel, b.n - (p + P - 1) * kPanel);  // valid columns of the last panel
-        TileArgs t{segments,
-                   seg_len,
-                   b.values + p * panel_floats,
-                   panel_floats,
-                   p * kPanel,
-                   resume,
-                   static_cast<__mmask16>((1u << last_cols) - 1u),
-                   epilogue.bias ? epilogue.bias + p * kPanel : nullptr,
-                   epilogue.leaky_relu,
-                   epilogue.slope,
-                   k0,
-                   k1,
-                   finish};
-        switch (P) {
-          case 8:
-            rows<8>(mb, ai, ci, t);
-            break;
-          case 4:
-            rows<4>(mb, ai, ci, t);
-            break;
-          case 2:
-            rows<2>(mb, ai, ci, t);
-            break;
-          default:
-            rows<1>(mb, ai, ci, t);
-        }
-        p += P;
-      }
-    }
-  }
+  packed_gemm_rows_body<Avx512>(m, a, segments, b, c, accumulate, epilogue, panel_begin, panel_end);
 }
 
 }  // namespace convmotion::kernels
