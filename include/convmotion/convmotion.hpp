@@ -87,14 +87,14 @@ class CONVMOTION_API Model {
   // filling what an input cannot show (PositionsInState::previous).
   const std::vector<float>& mean_pose() const;
 
-  // Internal (src/model_impl.hpp: the packed weights the engine reads); not part of the
-  // API. Use load().
-  struct Impl;
-  const Impl& impl() const { return *impl_; }
-  explicit Model(std::unique_ptr<Impl> impl);  // throws Error when impl is null
   ~Model();
 
+  // What load() packed, opaque here: the library's own code reads it (src/engine/model_impl.hpp).
+  struct Impl;
+
  private:
+  friend const Impl& model_impl(const Model& model);
+  explicit Model(std::unique_ptr<Impl> impl);
   std::unique_ptr<const Impl> impl_;
 };
 

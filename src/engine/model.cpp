@@ -4,10 +4,10 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "incremental.hpp"
-#include "json_checked.hpp"
-#include "model_impl.hpp"
-#include "safetensors.hpp"
+#include "engine/engine.hpp"
+#include "engine/model_impl.hpp"
+#include "io/json_checked.hpp"
+#include "io/safetensors.hpp"
 
 namespace convmotion {
 namespace {
@@ -18,7 +18,6 @@ using nlohmann::json;
 // product below fits comfortably in 64 bits.
 constexpr int kMaxDim = 1 << 16;                // raw_dim, input_dim, channels, hidden sizes
 constexpr int kMaxFrames = 1 << 16;             // seed_length, window, long_frames
-constexpr int kMaxKernel = 64;                  // kernel and stride extents
 constexpr int kMaxClasses = 1024;               // entries of config.classes
 constexpr size_t kMaxClassName = 256;           // bytes of one class name
 constexpr size_t kMaxConfigBytes = 256u << 10;  // the config JSON text (a real one is < 1 KiB)
@@ -100,8 +99,8 @@ Config parse_config(const std::string& path, const std::map<std::string, std::st
   c.long_frames = require_int(path, j, "long_frames", 1, kMaxFrames);
   c.window = require_int(path, j, "window", 1, kMaxFrames);
   c.channels = require_int_array(path, j, "channels", 3, 1, kMaxDim);
-  const std::vector<int> kernel = require_int_array(path, j, "kernel", 2, 1, kMaxKernel);
-  const std::vector<int> stride = require_int_array(path, j, "stride", 2, 1, kMaxKernel);
+  const std::vector<int> kernel = require_int_array(path, j, "kernel", 2, 1, kernels::kMaxKernelExtent);
+  const std::vector<int> stride = require_int_array(path, j, "stride", 2, 1, kernels::kMaxKernelExtent);
   c.kernel_t = kernel[0];
   c.kernel_d = kernel[1];
   c.stride_t = stride[0];
@@ -372,6 +371,29 @@ void fold_long_fc_into_fc1(Model::Impl* m) {
   f.bias.assign(bias.begin(), bias.end());
 }
 
+// The layers each step of the forward pass runs through, now that folding is decided.
+ForwardPlan resolve_forward_plan(const Model::Impl& m) {
+  const auto step = [](const DenseLayer& d, const std::vector<float>& bias) {
+    return DenseStep{&d.weight, bias.empty() ? nullptr : bias.data()};
+  };
+  const bool short_folded = m.short_fc1.in > 0;
+  ForwardPlan p;
+  if (m.long_fc1.in > 0) {
+    p.long_head = {step(m.long_fc1, m.long_fc1.bias)};
+  } else {  // z_long (and the class logits past `hidden`, which fc1 does not read), then fc1's half
+    p.long_head = {step(m.long_encoder.fc, m.long_encoder.fc.bias),
+                   step(m.decoder_fc1_long, short_folded ? m.fc1_folded_bias : m.decoder_fc1_long.bias)};
+  }
+  if (short_folded) {
+    p.short_head = {step(m.short_fc1, {})};
+  } else {
+    p.short_head = {step(m.short_encoder.fc, m.short_encoder.fc.bias), step(m.decoder_fc1_short, {})};
+  }
+  p.fc2 = step(m.decoder_fc2, m.decoder_fc2.bias);
+  p.classes = step(m.long_encoder.fc, m.long_encoder.fc.bias);
+  return p;
+}
+
 int64_t encoder_macs(const ConvEncoder& e) {
   int64_t macs = 0;
   for (const auto& s : e.conv) macs += static_cast<int64_t>(s.positions()) * s.patch() * s.out_c;
@@ -444,7 +466,7 @@ void Model::normalized_extent(const float* raw, int frames, float* extent) const
     for (size_t k = 0; k < dim; ++k)
       if (!std::isfinite(x[k])) worst = std::numeric_limits<float>::infinity();
     for (size_t k = 0; k < n.dims.size(); ++k) {
-      const float z = std::abs((x[n.dims[k]] - n.used_mean[k]) / n.used_std[k]);
+      const float z = std::abs(n.normalized(x, k));
       // A NaN compares false: it is made +inf so that no test against it can pass.
       worst = std::isnan(z) ? std::numeric_limits<float>::infinity() : std::max(worst, z);
       if (std::isinf(worst)) break;
@@ -521,6 +543,8 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
                           &impl->long_fc1.weight, &lo.fc.weight, &impl->decoder_fc1_long.weight, &sh.fc.weight,
                           &impl->decoder_fc1_short.weight});
 
+  impl->plan = resolve_forward_plan(*impl);
+
   Normalizer& norm = impl->norm;
   norm.mean = finite_f32(f, "norm.mean");
   norm.std = finite_f32(f, "norm.std");
@@ -541,7 +565,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
     norm.used_mean.push_back(norm.mean[static_cast<size_t>(dims[i])]);
     norm.used_std.push_back(s);
   }
-  return std::make_shared<const Model>(std::move(impl));
+  return std::shared_ptr<const Model>(new Model(std::move(impl)));
 }
 
 }  // namespace convmotion

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "convmotion/convmotion.hpp"
+#include "engine/normalizer.hpp"
 #include "kernels/kernels.hpp"
 #include "kernels/packed_gemm.hpp"
 
@@ -28,13 +29,29 @@ struct ConvEncoder {
   DenseLayer fc;
 };
 
-struct Normalizer {
-  std::vector<float> mean, std;            // raw_dim
-  std::vector<int> dims;                   // input_dim indices into the raw vector, increasing
-  std::vector<float> used_mean, used_std;  // mean and std at dims, in order: read contiguously
+// A fully connected layer as a step of the forward plan: y = x * weight (+ bias), x being the
+// first weight->k floats of each input row.
+struct DenseStep {
+  const kernels::PackedMatrix* weight = nullptr;
+  const float* bias = nullptr;  // or none
+};
+
+// The forward pass as the engine runs it, resolved by Model::load once it has decided which
+// fully connected layers to multiply together (see short_fc1 and long_fc1 below). Each
+// encoder's conv features reach fc1's pre-activation through a head of one step (folded) or
+// two (the encoder's fc, then fc1's half for it).
+struct ForwardPlan {
+  std::vector<DenseStep> long_head;   // long features -> fc1's z_long part, with every bias of fc1
+  std::vector<DenseStep> short_head;  // short features -> fc1's z_short part, no bias
+  DenseStep fc2;                      // h -> x_hat
+  DenseStep classes;                  // long features -> z_long and the class logits (classify)
 };
 
 struct Model::Impl {
+  Impl() = default;
+  Impl(const Impl&) = delete;  // plan points into the members
+  Impl& operator=(const Impl&) = delete;
+
   std::string path;
   Config config;
   std::vector<TensorInfo> tensors;
@@ -59,8 +76,12 @@ struct Model::Impl {
   // part and z_long itself is never formed. No class-logit columns: classification runs
   // long_encoder.fc. Empty (long_fc1.in == 0) when folding would cost more.
   DenseLayer long_fc1;  // long features x decoder_hidden
+  ForwardPlan plan;
   Normalizer norm;
 };
+
+// The loaded model's internals, for the library's own code (engine, evaluation, CLI, tests).
+inline const Model::Impl& model_impl(const Model& model) { return *model.impl_; }
 
 // Builds the three conv shapes of an encoder over `frames` x input_dim; throws Error naming
 // the encoder and layer when a window is too short for the padding mode.

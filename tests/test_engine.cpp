@@ -11,10 +11,11 @@
 #include <cstring>
 
 #include "convmotion/convmotion.hpp"
-#include "incremental.hpp"
-#include "safetensors.hpp"
+#include "engine/engine.hpp"
+#include "engine/thread_pool.hpp"
+#include "io/safetensors.hpp"
+#include "oracle/oracle.hpp"
 #include "testing.hpp"
-#include "thread_pool.hpp"
 
 namespace convmotion {
 namespace {
@@ -57,7 +58,7 @@ std::vector<float> smooth_seeds(const Model& m, int batch, uint32_t seed) {
 
 std::vector<float> reference(const Model& m, const std::vector<float>& seeds, int batch, int horizon) {
   std::vector<float> out(static_cast<size_t>(batch) * horizon * m.config().raw_dim);
-  reference_forecast(m.impl(), seeds.data(), batch, horizon, out.data());
+  oracle::reference_forecast(model_impl(m), seeds.data(), batch, horizon, out.data());
   return out;
 }
 
@@ -75,7 +76,7 @@ void expect_engine_equals_reference(const std::shared_ptr<const Model>& model, i
   }
 }
 
-TEST(Incremental, EqualsPlainPathOnEveryFixtureUpToHorizon100) {
+TEST(Engine, EqualsPlainPathOnEveryFixtureUpToHorizon100) {
   for (const char* name : {"valid_d45", "same_d24", "same_odd", "valid_odd"}) {
     const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/" + name + ".safetensors");
     const SafetensorsFile cases =
@@ -89,11 +90,11 @@ TEST(Incremental, EqualsPlainPathOnEveryFixtureUpToHorizon100) {
       worst = std::max(worst, err);
       EXPECT_LT(err, 1e-5) << name << " horizon " << h;
     }
-    std::printf("[ incremental ] %s: worst relative difference to the plain path: %.3g\n", name, worst);
+    std::printf("[ engine ] %s: worst relative difference to the plain path: %.3g\n", name, worst);
   }
 }
 
-TEST(Incremental, EqualsPlainPathForOtherGeometries) {
+TEST(Engine, EqualsPlainPathForOtherGeometries) {
   testing::TempDir dir;
   struct Case {
     const char* what;
@@ -123,22 +124,22 @@ TEST(Incremental, EqualsPlainPathForOtherGeometries) {
     const auto model = load_json_model(config, dir);
     expect_engine_equals_reference(model, 3, c.max_horizon, c.what);
     for (int max_batch : {1, 3, 8})  // what Model::load and Forecaster bound before allocating
-      EXPECT_EQ(ForecastEngine::bytes_for(model->impl(), max_batch),
-                static_cast<int64_t>(ForecastEngine(model->impl(), max_batch).bytes()))
+      EXPECT_EQ(ForecastEngine::bytes_for(model_impl(*model), max_batch),
+                static_cast<int64_t>(ForecastEngine(model_impl(*model), max_batch).bytes()))
           << c.what << ", max_batch " << max_batch;
   }
 }
 
-TEST(Incremental, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
+TEST(Engine, FoldsShortFcIntoDecoderFc1OnlyWhereThatSavesWork) {
   testing::TempDir dir;
   nlohmann::json config = testing::small_config(false);  // 10 features, hidden 8
   config["decoder_hidden"] = 6;
   const auto narrow = load_json_model(config, dir);
-  EXPECT_EQ(narrow->impl().short_fc1.in, 10);
-  EXPECT_EQ(narrow->impl().short_fc1.out, 6);
+  EXPECT_EQ(model_impl(*narrow).short_fc1.in, 10);
+  EXPECT_EQ(model_impl(*narrow).short_fc1.out, 6);
   config["decoder_hidden"] = 64;
   const auto wide = load_json_model(config, dir);
-  EXPECT_EQ(wide->impl().short_fc1.in, 0);
+  EXPECT_EQ(model_impl(*wide).short_fc1.in, 0);
 }
 
 // fc1's pre-activation from the long encoder's features f, both ways, in double: through
@@ -172,51 +173,51 @@ void expect_long_fold_matches_layers(const Model::Impl& m, const char* what) {
   }
 }
 
-TEST(Incremental, FoldsLongFcIntoDecoderFc1WithEveryBiasOnlyWhereThatSavesWork) {
+TEST(Engine, FoldsLongFcIntoDecoderFc1WithEveryBiasOnlyWhereThatSavesWork) {
   testing::TempDir dir;
   // small_config: 30 long and 10 short features, hidden 8, 2 classes. A fold saves work when
   // features x dec < features x (hidden [+ classes]) + hidden x dec.
   nlohmann::json config = testing::small_config(false);
   config["decoder_hidden"] = 6;  // both fold
   const auto both = load_json_model(config, dir);
-  EXPECT_GT(both->impl().short_fc1.in, 0);
-  expect_long_fold_matches_layers(both->impl(), "both folded");
+  EXPECT_GT(model_impl(*both).short_fc1.in, 0);
+  expect_long_fold_matches_layers(model_impl(*both), "both folded");
   config["decoder_hidden"] = 20;  // short only: 30 x 20 > 30 x 10 + 8 x 20
   const auto short_only = load_json_model(config, dir);
-  EXPECT_GT(short_only->impl().short_fc1.in, 0);
-  EXPECT_EQ(short_only->impl().long_fc1.in, 0);
+  EXPECT_GT(model_impl(*short_only).short_fc1.in, 0);
+  EXPECT_EQ(model_impl(*short_only).long_fc1.in, 0);
   config["long_frames"] = 20;  // 10 long features, 25 short ones over a 40-frame window
   config["window"] = 40;
   const auto long_only = load_json_model(config, dir);
-  EXPECT_EQ(long_only->impl().short_fc1.in, 0);
-  expect_long_fold_matches_layers(long_only->impl(), "long folded only");
+  EXPECT_EQ(model_impl(*long_only).short_fc1.in, 0);
+  expect_long_fold_matches_layers(model_impl(*long_only), "long folded only");
   config = testing::small_config(false);
   config["decoder_hidden"] = 64;  // neither
   const auto neither = load_json_model(config, dir);
-  EXPECT_EQ(neither->impl().short_fc1.in, 0);
-  EXPECT_EQ(neither->impl().long_fc1.in, 0);
+  EXPECT_EQ(model_impl(*neither).short_fc1.in, 0);
+  EXPECT_EQ(model_impl(*neither).long_fc1.in, 0);
 }
 
-TEST(Incremental, ReusesConvRowsOnTheCmuGeometry) {
+TEST(Engine, ReusesConvRowsOnTheCmuGeometry) {
   // CMU-shaped geometry (D = 70, valid, 50/49/20) with few channels: the engine must compute
   // far fewer conv rows than encoding every window.
   testing::TempDir dir;
   nlohmann::json config = cmu_geometry_config();
   const auto model = load_json_model(config, dir);
-  ForecastEngine engine(model->impl(), 1);
+  ForecastEngine engine(model_impl(*model), 1);
   EXPECT_EQ(engine.block(), 5);  // z_short reads frames 0..15 of the 20-frame window
   const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
   std::vector<float> out(25 * 117);
   engine.forecast(seeds.data(), 1, 25, out.data());
   // Plain: long 24 + 12 + 6 rows, short 25 x (10 + 5 + 2) rows.
   const int64_t plain = 42 + 25 * 17;
-  std::printf("[ incremental ] CMU geometry, 25 frames: %lld conv rows computed vs %lld plain\n",
+  std::printf("[ engine ] CMU geometry, 25 frames: %lld conv rows computed vs %lld plain\n",
               static_cast<long long>(engine.rows_computed()), static_cast<long long>(plain));
   EXPECT_LT(engine.rows_computed(), plain / 3);
   // Multiply-adds follow the rows: a little over half of the naive count here.
   const double executed = static_cast<double>(engine.multiply_adds()),
                naive = static_cast<double>(model->multiply_adds(25));
-  std::printf("[ incremental ] multiply-adds executed %.0f vs naive %.0f (%.0f%%)\n", executed, naive,
+  std::printf("[ engine ] multiply-adds executed %.0f vs naive %.0f (%.0f%%)\n", executed, naive,
               100 * executed / naive);
   EXPECT_LT(executed, 0.7 * naive);
   EXPECT_GT(executed, 0.2 * naive);
@@ -270,7 +271,7 @@ TEST(WhatTheNetworkSees, CmuGeometryNeverReadsTheLastThreeDimsAndReadsFrame48Fro
   EXPECT_NE(frame_of(forecaster.forecast(frame47, 1, horizon), 0), frame_of(base, 0));
 }
 
-TEST(Incremental, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
+TEST(Engine, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
   // CMU-sized channels: one sequence's new long-encoder rows take ~280 KiB, so a batch is
   // encoded one or two sequences at a time (kSequenceGroupBytes); the results must be the
   // single-sequence ones, bit for bit.
@@ -291,7 +292,7 @@ TEST(Incremental, EncodingAFewSequencesAtATimeKeepsBatchResultsExact) {
   }
 }
 
-TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
+TEST(Engine, ResultsDoNotDependOnTheThreadCount) {
   const auto model = Model::load(std::string(CONVMOTION_FIXTURES_DIR) + "/valid_d45.safetensors");
   const int batch = 7;
   const std::vector<float> seeds = smooth_seeds(*model, batch, 9);
@@ -305,7 +306,7 @@ TEST(Incremental, ResultsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(small.forecast(seeds, batch, 30), want);
 }
 
-TEST(Incremental, SplittingGemmColumnsOverThreadsChangesNothing) {
+TEST(Engine, SplittingGemmColumnsOverThreadsChangesNothing) {
   // Batch 1 with two threads takes the column-split path; the GEMMs must be big enough for it.
   testing::TempDir dir;
   nlohmann::json config = cmu_geometry_config();
@@ -343,13 +344,13 @@ TEST(WorkerPool, RunsEveryPartOnceEvenRightAfterStarting) {
 // bytes() (and so bytes_for, which tests elsewhere pin to it) is what the heap really gives
 // the engine: with one-float rows (time strides of 64) the rings' keys outweigh their data,
 // which a count of the data alone missed by 3x.
-TEST(Incremental, ScratchCountIsWhatTheHeapGives) {
+TEST(Engine, ScratchCountIsWhatTheHeapGives) {
   testing::TempDir dir;
   for (const nlohmann::json& config : {testing::strided_rings_config(1), cmu_geometry_config()}) {
     const auto model = load_json_model(config, dir);
     for (int max_batch : {1, 8}) {
       const struct mallinfo2 before = mallinfo2();
-      auto engine = std::make_unique<ForecastEngine>(model->impl(), max_batch);
+      auto engine = std::make_unique<ForecastEngine>(model_impl(*model), max_batch);
       const struct mallinfo2 after = mallinfo2();
       const double heap = static_cast<double>((after.uordblks + after.hblkhd) - (before.uordblks + before.hblkhd));
       const double counted = static_cast<double>(engine->bytes());
@@ -466,7 +467,7 @@ TEST(Streaming, ATickComputesFewerRowsThanAFreshForecast) {
   nlohmann::json config = cmu_geometry_config();
   const auto model = load_json_model(config, dir);
   const std::vector<float> seeds = smooth_seeds(*model, 1, 5);
-  ForecastEngine fresh(model->impl(), 1), stream(model->impl(), 1);
+  ForecastEngine fresh(model_impl(*model), 1), stream(model_impl(*model), 1);
   std::vector<float> out(10 * 117);
   fresh.forecast(seeds.data(), 1, 10, out.data());
   for (int t = 0; t < 50; ++t) stream.push(seeds.data() + t * 117);
