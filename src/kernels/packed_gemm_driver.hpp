@@ -81,15 +81,6 @@ void tile_rows(int m, const float* const* a, float* const* c, const TileArgs& t)
   }
 }
 
-// tile_rows for a run of `width` panels (a power of two, at most P).
-template <class Isa, int P>
-void tile_rows_of_width(int width, int m, const float* const* a, float* const* c, const TileArgs& t) {
-  if constexpr (P > 1) {
-    if (width < P) return tile_rows_of_width<Isa, P / 2>(width, m, a, c, t);
-  }
-  tile_rows<Isa, P>(m, a, c, t);
-}
-
 template <class Isa>
 void packed_gemm_rows_body(int m, const float* const* a, int segments, const PackedMatrix& b, float* const* c,
                            bool accumulate, const Epilogue& epilogue, int panel_begin, int panel_end) {
@@ -125,7 +116,19 @@ void packed_gemm_rows_body(int m, const float* const* a, int segments, const Pac
                          k0,
                          k1,
                          k1 == b.k};
-        tile_rows_of_width<Isa, Isa::kMaxPanels>(P, mb, ai, ci, t);
+        switch (P) {
+          case 8:
+            if constexpr (Isa::kMaxPanels >= 8) tile_rows<Isa, 8>(mb, ai, ci, t);
+            break;
+          case 4:
+            tile_rows<Isa, 4>(mb, ai, ci, t);
+            break;
+          case 2:
+            tile_rows<Isa, 2>(mb, ai, ci, t);
+            break;
+          default:
+            tile_rows<Isa, 1>(mb, ai, ci, t);
+        }
         p += P;
       }
     }
