@@ -158,7 +158,7 @@ __attribute__((target("avx512f"))) float fma_chains_avx512(int64_t steps) {
 }
 
 // Twelve chains, not sixteen: with the two constants, sixteen would need more than AVX2's 16
-// registers, and the spills (a load and a store per multiply-add) measured half the peak.
+// registers, and the spills (a load and a store per multiply-add) would halve the peak.
 constexpr int kAvx2Chains = 12;
 __attribute__((target("avx2,fma"))) float fma_chains_avx2(int64_t steps) {
   __m256 acc[kAvx2Chains];

@@ -2,7 +2,7 @@
 """A second, clean-room implementation of the CMU evaluation protocol (docs/EVALUATION.md).
 
 Written from docs/FORMAT.md (normalization) and docs/EVALUATION.md alone, by a session that had not read `tools/eval.py`,
-`tools/data.py` or `src/evaluation.cpp`, so that a misreading of the protocol shared by
+`tools/data.py` or `src/eval/evaluation.cpp`, so that a misreading of the protocol shared by
 those two cannot hide here. It needs only numpy and the built CLI: the window draws come
 from numpy's RandomState, the error from the specification's Rodrigues and Euler formulas. The
 forecasts come from `motionpred predict` (raw frames in, raw frames out): this checks the

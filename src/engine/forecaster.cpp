@@ -37,9 +37,8 @@ int lane_count(int threads, int max_batch) { return std::max(1, std::min(threads
 
 // A lane forecasts its share of a batch this many sequences at a time: a whole forecast of
 // a few sequences keeps their conv rows and the weights in L2, where a lane's whole share
-// (32 of 64) streams them through L3 every block. Measured on the 2-core machine, batch 64:
-// 4-8 sequences a chunk ~5 % faster than 32, 1-2 slower (the weights are then streamed per
-// sequence).
+// (32 of 64) streams them through L3 every block; fewer than 4 stream the weights per
+// sequence (docs/PERF-LOG.md, "Figures that were code comments").
 constexpr int kLaneChunk = 8;
 
 // A NaN or Inf in a seed would run through every layer into the whole forecast; say where

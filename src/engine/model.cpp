@@ -21,11 +21,11 @@ constexpr int kMaxFrames = 1 << 16;             // seed_length, window, long_fra
 constexpr int kMaxClasses = 1024;               // entries of config.classes
 constexpr size_t kMaxClassName = 256;           // bytes of one class name
 constexpr size_t kMaxConfigBytes = 256u << 10;  // the config JSON text (a real one is < 1 KiB)
-// Forecast scratch memory of one sequence, counted from the config at load time twice: each
-// buffer of a plain forward pass (activations, im2col patches, windows; 0.96 MiB for the CMU
-// model), then all of the incremental engine's (ForecastEngine::bytes_for at max_batch 1:
-// 2.8 MB for the CMU model). A config far beyond this is refused here instead of failing, or
-// exhausting memory, when a Forecaster is built.
+// Forecast scratch memory of one sequence, bounded from the config at load time twice: each
+// size a forward pass over whole maps would hold (check_scratch: activations, im2col patches,
+// windows; 0.96 MiB for the CMU model), then all of the engine's buffers
+// (ForecastEngine::bytes_for at max_batch 1: 2.8 MB for the CMU model). A config far beyond
+// this is refused here instead of failing, or exhausting memory, when a Forecaster is built.
 constexpr int64_t kMaxScratchBytesPerSequence = int64_t{64} << 20;
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) { throw Error(path + ": " + what); }
@@ -193,9 +193,11 @@ bool is_network_tensor(const std::string& name) {
   return false;
 }
 
-// The forecast scratch of one sequence, in int64 with every product checked, before any code
-// multiplies these sizes in `int` (ConvShape::positions(), the fc input width, GEMM sizes):
-// every buffer below the limit keeps all of those products far from overflowing.
+// The sizes of one sequence's maps, in int64 with every product checked, before any code
+// multiplies them in `int` (ConvShape::positions(), patch(), the fc input width, GEMM sizes):
+// each below the limit keeps all of those products far from overflowing. The engine holds
+// rows, not whole maps, but its row arithmetic is the same; the buffers named are those of
+// the plain forward pass (tests/oracle), which the errors quote.
 void check_scratch(const std::string& path, const Config& cfg, const ConvEncoder& long_enc,
                    const ConvEncoder& short_enc) {
   constexpr int64_t kLimit = kMaxScratchBytesPerSequence / static_cast<int64_t>(sizeof(float));
@@ -501,7 +503,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
   check_scratch(path, cfg, impl->long_encoder, impl->short_encoder);
   load_encoder(f, cfg, "long", cfg.hidden + n_classes, &impl->long_encoder);
   load_encoder(f, cfg, "short", cfg.hidden, &impl->short_encoder);
-  // The incremental engine keeps each conv layer's rows in rings as long as the frames a
+  // The engine keeps each conv layer's rows in rings as long as the frames a
   // window spans plus two periods (the product of the time strides so far), which the
   // per-buffer sizes above do not bound: a few-KB file could otherwise ask for gigabytes.
   const int64_t engine_bytes = ForecastEngine::bytes_for(*impl, 1);

@@ -46,12 +46,10 @@ PackedMatrix pack_b(const float* b, int k, int n);
 
 // Moves the matrices' panels, in the order given, into one block of memory; from 2 MiB of
 // panels on, the block starts on a 2 MiB boundary and asks the kernel for transparent huge
-// pages (madvise, Linux). Why: a
-// forecast streams the same few MiB of weights through each core's L2 block after block,
-// and on 4 KiB pages their physical addresses fall into the L2's sets unevenly, so some
-// sets overflow and the weights are fetched from L3 again (measured on the 2-core machine:
-// batch-1 forecasts ~8 % faster on huge pages). Values and results are unchanged; where
-// huge pages are unavailable the block is ordinary memory.
+// pages (madvise, Linux). Why: a forecast streams the same few MiB of weights through each
+// core's L2 block after block, and on 4 KiB pages their physical addresses fall into the
+// L2's sets unevenly, so some sets overflow and the weights come from L3 again. Values and
+// results are unchanged; where huge pages are unavailable the block is ordinary memory.
 void gather_packed(const std::vector<PackedMatrix*>& matrices);
 // The inverse: K x N row-major.
 std::vector<float> unpack_b(const PackedMatrix& p);
