@@ -419,9 +419,7 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
   std::vector<float> xyz(skeleton ? S * 3 * skeleton->joints : 0), solved(skeleton ? W * S * R : 0),
       forecast_solved(skeleton ? W * H * R : 0);
   std::vector<double> gt(W * L * R), pred(H * R), zero(H * R);
-  const std::vector<double> mean(norm.mean.begin(), norm.mean.end()), stdv(norm.std.begin(), norm.std.end());
-  std::vector<char> used(R, 0);
-  for (int d : norm.dims) used[static_cast<size_t>(d)] = 1;
+  std::vector<double> normalized(norm.dims.size());
   std::vector<const Sequence*> source(static_cast<size_t>(W));
 
   for (size_t a = 0; a < rep.actions.size(); ++a) {
@@ -449,10 +447,9 @@ Report evaluate(const std::shared_ptr<const Model>& model, const std::string& mo
     for (size_t w = 0; w < static_cast<size_t>(W); ++w) {
       const float* first = source[w]->raw.data() + static_cast<size_t>(ar.starts[w]) * R;
       std::copy_n(first, S * R, seeds.data() + w * S * R);
-      double* g = gt.data() + w * L * R;
-      for (size_t i = 0; i < L * R; ++i) {
-        const size_t d = i % R;
-        g[i] = used[d] ? (static_cast<double>(first[i]) - mean[d]) / stdv[d] * stdv[d] + mean[d] : mean[d];
+      for (size_t f = 0; f < L; ++f) {
+        norm.normalize(first + f * R, normalized.data());
+        norm.denormalize(normalized.data(), gt.data() + (w * L + f) * R);
       }
     }
     forecaster.forecast(seeds.data(), W, horizon, forecast.data());
