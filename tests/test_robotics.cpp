@@ -289,6 +289,21 @@ TEST(PositionsIn, UnreachableAndNonFinitePositionsAreNamedErrors) {
             std::string::npos);
 }
 
+// `frames` random Human3.6M raw poses with random root motion. The spine sits 0.1 mm above
+// the hips: how a turn is shared between the two is not observable, and the solve keeps the
+// share it started from, so the spine's own rotation is left at zero.
+std::vector<float> random_h36m_poses(int frames, unsigned seed) {
+  const Skeleton& sk = skeleton(SkeletonKind::kH36m);
+  const int dim = sk.raw_dim, spine = joint_index(sk, "Spine");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> raw(static_cast<size_t>(frames) * dim);
+  for (int f = 0; f < frames; ++f)
+    for (int k = 0; k < dim; ++k) raw[f * dim + k] = k < 3 ? 20 * u(rng) : k < 6 ? 0.1f * u(rng) : u(rng);
+  for (int f = 0; f < frames; ++f) std::fill_n(raw.begin() + f * dim + 3 + 3 * spine, 3, 0.f);
+  return raw;
+}
+
 // Human3.6M stores the root as per-frame motion (a displacement in the previous root frame
 // and a relative rotation). Solving positions back recovers that motion: random poses with
 // random root motion, placed in the world by world_positions from the identity, come back
@@ -297,15 +312,7 @@ TEST(PositionsIn, UnreachableAndNonFinitePositionsAreNamedErrors) {
 TEST(PositionsIn, DeltaRootRoundTripsThroughWorldPositions) {
   const Skeleton& sk = skeleton(SkeletonKind::kH36m);
   const int dim = sk.raw_dim, frames = 30;
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<float> u(-1.f, 1.f);
-  std::vector<float> raw(static_cast<size_t>(frames) * dim);
-  for (int f = 0; f < frames; ++f)
-    for (int k = 0; k < dim; ++k) raw[f * dim + k] = k < 3 ? 20 * u(rng) : k < 6 ? 0.1f * u(rng) : u(rng);
-  // The spine sits 0.1 mm above the hips: how a turn is shared between the two is not
-  // observable, and the solve keeps the share it started from (here: the spine's own zero).
-  const int spine = joint_index(sk, "Spine");
-  for (int f = 0; f < frames; ++f) std::fill_n(raw.begin() + f * dim + 3 + 3 * spine, 3, 0.f);
+  const std::vector<float> raw = random_h36m_poses(frames, 5);
   std::vector<float> xyz(static_cast<size_t>(frames) * 3 * sk.joints), back(xyz.size()), solved(raw.size()),
       fit(frames);
   world_positions(sk, raw.data(), frames, 40, xyz.data());
@@ -330,13 +337,7 @@ TEST(PositionsIn, DeltaRootRoundTripsThroughWorldPositions) {
 TEST(PositionsIn, FrameByFrameEqualsOneCallAndTheFirstFrameHasNoMotion) {
   const Skeleton& sk = skeleton(SkeletonKind::kH36m);
   const int dim = sk.raw_dim, frames = 12;
-  std::mt19937 rng(9);
-  std::uniform_real_distribution<float> u(-1.f, 1.f);
-  std::vector<float> raw(static_cast<size_t>(frames) * dim);
-  for (int f = 0; f < frames; ++f)
-    for (int k = 0; k < dim; ++k) raw[f * dim + k] = k < 3 ? 20 * u(rng) : k < 6 ? 0.1f * u(rng) : u(rng);
-  const int spine = joint_index(sk, "Spine");  // as above: its share of a turn is not observable
-  for (int f = 0; f < frames; ++f) std::fill_n(raw.begin() + f * dim + 3 + 3 * spine, 3, 0.f);
+  const std::vector<float> raw = random_h36m_poses(frames, 9);
   RootState start;  // somewhere else in the world: turned 1.1 rad about y (row form) and moved
   const double c = std::cos(1.1), sn = std::sin(1.1);
   const double turned[9] = {c, 0, -sn, 0, 1, 0, sn, 0, c};
