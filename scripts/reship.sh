@@ -62,6 +62,9 @@ trap 'rm -rf "$tmp"' EXIT
 # Everything is written beside the repository first: a failure before the renames at the end
 # leaves the shipped files as they were.
 $py -m tools.export --checkpoint "$ckpt" --output "$tmp/$w"
+if [ "$dataset" = cmu ]; then  # the pose prior TrackerForecaster fits with (docs/FORMAT.md)
+  $py -m tools.pose_prior --weights "$tmp/$w" --data "$data" --output "$tmp/$w"
+fi
 $py - "$replace" "$tmp/provenance.json" "weights/$provenance" "$w" "${stages[@]}" <<'PY'
 import json, os, sys
 replace, out, old, name, paths = sys.argv[1] == "1", sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:]

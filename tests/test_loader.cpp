@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <new>
 
@@ -253,6 +254,43 @@ TEST_F(Loader, ExtraTensorsAreAcceptedListedAndNotCounted) {
   bool listed = false;
   for (const auto& t : model->tensors()) listed |= t.name == "discriminator.fc.weight" && t.bytes == 24;
   EXPECT_TRUE(listed);
+}
+
+// The one optional tensor the library reads (docs/FORMAT.md): the pose prior's covariance,
+// raw_dim x raw_dim, given back by pose_covariance() as stored; absent, nothing.
+TensorFileSpec with_covariance(TensorFileSpec spec, size_t n, const std::function<void(std::vector<float>&)>& edit) {
+  std::vector<float> c(n * n, 0.f);
+  for (size_t i = 0; i < n; ++i) {
+    c[i * n + i] = 0.5f + 0.01f * static_cast<float>(i);
+    if (i > 0) c[i * n + i - 1] = c[(i - 1) * n + i] = 0.1f;
+  }
+  edit(c);
+  spec.tensors["prior.pose_covariance"] = testing::f32_tensor({static_cast<int64_t>(n), static_cast<int64_t>(n)}, c);
+  return spec;
+}
+
+TEST_F(Loader, PoseCovarianceIsReadAndGivenBackAsStored) {
+  EXPECT_TRUE(Model::load(write(valid()))->pose_covariance().empty());
+  const TensorFileSpec spec = with_covariance(valid(), 48, [](std::vector<float>&) {});
+  const auto model = Model::load(write(spec));
+  ASSERT_EQ(model->pose_covariance().size(), 48u * 48u);
+  EXPECT_FLOAT_EQ(model->pose_covariance()[5 * 48 + 5], 0.55f);
+  EXPECT_FLOAT_EQ(model->pose_covariance()[5 * 48 + 4], 0.1f);
+  EXPECT_EQ(model->parameter_count(), Model::load(write(valid()))->parameter_count());
+}
+
+TEST_F(Loader, PoseCovarianceOfTheWrongShapeIsRejected) {
+  expect_rejected(write(with_covariance(valid(), 47, [](std::vector<float>&) {})),
+                  {"prior.pose_covariance", "[48, 48]", "[47, 47]"});
+}
+
+TEST_F(Loader, PoseCovarianceThatIsNoCovarianceIsRejected) {
+  expect_rejected(write(with_covariance(valid(), 48, [](std::vector<float>& c) { c[3 * 48 + 7] = std::nanf(""); })),
+                  {"prior.pose_covariance", "element 151", "not finite"});
+  expect_rejected(write(with_covariance(valid(), 48, [](std::vector<float>& c) { c[9 * 48 + 9] = -0.5f; })),
+                  {"prior.pose_covariance", "variance [9, 9]", "negative"});
+  expect_rejected(write(with_covariance(valid(), 48, [](std::vector<float>& c) { c[2 * 48 + 10] = 0.3f; })),
+                  {"prior.pose_covariance", "not symmetric", "[10, 2]", "[2, 10] = 0.3"});
 }
 
 // A zero std on an unused dim is never divided by.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <random>
 
@@ -14,6 +15,7 @@
 #include "counting_allocator.hpp"
 #include "kinematics/joint_sets.hpp"
 #include "kinematics/rotations.hpp"
+#include "testing.hpp"
 #include "tracker_stream.hpp"
 
 namespace convmotion {
@@ -165,6 +167,51 @@ TEST(TrackerForecaster, NoisyFitsAreSmoothedOverTimeCleanOnesAreNot) {
   TrackerForecaster c = pushed(set, clean, 0, seed), n = pushed(set, noisy, 0, seed);
   EXPECT_EQ(rotations(c.solved_seed()), rotations(c.fitted_raw(seed)));
   EXPECT_LT(roughness(n.solved_seed()), 0.5 * roughness(n.fitted_raw(seed)));
+}
+
+// The shipped CMU model carries its training poses' covariance (prior.pose_covariance), and
+// TrackerForecaster fits 17 joints with it: the rotations they leave open (twists, the
+// spine's share of a bend, hands, toes, the head) go where the training poses put them given
+// the rest. Its forecasts of the walking sample lie nearer the forecast from the true angles
+// than the same weights' without the covariance (the tensor renamed: an ignored extra).
+TEST(TrackerForecaster, ThePoseCovarianceBringsSeventeenJointForecastsNearerTheTrueAngles) {
+  ASSERT_FALSE(cmu()->pose_covariance().empty());
+  std::string bytes = testing::read_text(kRepo + "/weights/cmu.safetensors");
+  uint64_t n = 0;
+  std::memcpy(&n, bytes.data(), 8);
+  std::string header = bytes.substr(8, n);
+  const size_t at = header.find("\"prior.pose_covariance\"");
+  ASSERT_NE(at, std::string::npos);
+  header.replace(at, 23, "\"prior.not_read_here__\"");  // same length: offsets unchanged
+  testing::TempDir dir;
+  testing::write_text(dir.path("diagonal.safetensors"), bytes.substr(0, 8) + header + bytes.substr(8 + n));
+  const auto diagonal = Model::load(dir.path("diagonal.safetensors"));
+  ASSERT_TRUE(diagonal->pose_covariance().empty());
+
+  const Skeleton& sk = skeleton(SkeletonKind::kCmu);
+  const JointSet set = joint_set("h36m17");
+  int frames = 0;
+  const std::vector<float> tracked = walking_seen_by(set, &frames);
+  const PoseFile truth = read_pose_file(kRepo + "/data/samples/walking_1.txt", sk.raw_dim, 2);
+  Forecaster from_angles(cmu());
+  double with = 0, without = 0;
+  for (int first = 0; first + 75 <= frames; first += 25) {
+    std::vector<float> raw(25 * static_cast<size_t>(sk.raw_dim));
+    from_angles.forecast(truth.values.data() + first * sk.raw_dim, 1, 25, raw.data());
+    std::vector<float> xyz(25 * 3 * static_cast<size_t>(sk.joints));
+    world_positions(sk, raw.data(), 25, 40, xyz.data());
+    const std::vector<float> reference = testing::tracker_view(sk, set, xyz, 25);
+    for (const auto& model : {cmu(), diagonal}) {
+      TrackerForecaster t(model, set);
+      for (int f = first; f < first + 50; ++f) t.push(tracked.data() + f * 17 * 3);
+      const std::vector<float> future = t.forecast(25);
+      double e = 0;
+      for (size_t k = 0; k < future.size(); k += 3)
+        e += std::hypot(future[k] - reference[k], future[k + 1] - reference[k + 1], future[k + 2] - reference[k + 2]);
+      (model == diagonal ? without : with) += e;
+    }
+  }
+  EXPECT_LT(with, 0.9 * without) << with << " against " << without;
 }
 
 TEST(TrackerForecaster, MissingJointsAreSolvedFromTheRest) {

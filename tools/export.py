@@ -174,8 +174,11 @@ def load(path):
     _check_norm(norm, cfg)
     model = ConvSeq2Seq(cfg)
     ref = model.state_dict()
-    if set(t) != set(ref):
-        raise ValueError(f"{path}: tensor names differ from format v1: {sorted(set(t) ^ set(ref))}")
+    missing = sorted(set(ref) - set(t))
+    if missing:
+        raise ValueError(f"{path}: tensors of format v1 missing: {missing}")
+    # Extra tensors (a pose prior, tools/pose_prior.py) are the C++ loader's business, as there.
+    t = {k: v for k, v in t.items() if k in ref}
     for k, v in t.items():
         if v.dtype != np.float32:
             raise ValueError(f"{path}: {k} is {v.dtype}, expected F32")

@@ -427,7 +427,7 @@ def read_config(path):
 def parameter_count(shapes):
     count = 0
     for name, shape in shapes.items():
-        if not name.startswith("norm."):
+        if not name.startswith(("norm.", "prior.")):
             size = 1
             for d in shape:
                 size *= d
@@ -629,10 +629,20 @@ def main(argv=None):
     if report8.get("protocol") == "h36m":
         write_card(args.out, h36m_card(args, sha, size, report8, report64, prov, cpu, total_h))
         return
-    write_card(args.out, cmu_card(sha, size, report8, report64, prov, cpu, total_h))
+    write_card(args.out, cmu_card(sha, size, report8, report64, prov, cpu, total_h, shapes))
 
 
-def cmu_card(sha, size, report8, report64, prov, cpu, total_h):
+def prior_row(shapes):
+    """The card's table row for the optional pose prior (tools/pose_prior.py), or nothing."""
+    shape = shapes.get("prior.pose_covariance")
+    if not shape:
+        return ""
+    return (f"| pose prior | `prior.pose_covariance`, {shape[0]} x {shape[1]}: the covariance of the raw training "
+            "frames the normalization came from (`tools/pose_prior.py`), read by TrackerForecaster's fit, not by "
+            "the network |\n")
+
+
+def cmu_card(sha, size, report8, report64, prov, cpu, total_h, shapes=None):
     """The CMU model's card."""
     last = prov["stages"][-1]
     mirrored = [i + 1 for i, st in enumerate(prov["stages"]) if st.get("mirror")]
@@ -665,7 +675,7 @@ validation table is that run's own record, kept in `weights/provenance.json`.
 | network | valid padding, D = 70 of 117 raw dims, seed 50 frames (long-term encoder: first 49), window 20, channels 64/128/128, hidden 512, decoder 512, 3,373,390 parameters |
 | classes | {", ".join(report8.get("classes", [])) or "basketball, basketball_signal, directing_traffic, jumping, running, soccer, walking, washwindow"} (long-term encoder logits, trained with cross-entropy weight {last.get("cls_weight")}) |
 | frames | 40 ms apart (the data files' every second row) |
-
+{prior_row(shapes or {})}
 ## Training
 
 - Data: `../shared/data/cmu_mocap/train/`, the 7 actions with training files (33,794 raw

@@ -128,6 +128,10 @@ class CONVMOTION_API Model {
   // The training data's mean raw pose (norm.mean, raw_dim floats): a typical pose, for
   // filling what an input cannot show (PositionsInState::previous).
   const std::vector<float>& mean_pose() const;
+  // The covariance of those training poses (raw_dim x raw_dim, row-major), when the file
+  // carries one (the optional tensor prior.pose_covariance, tools/pose_prior.py); empty
+  // otherwise. TrackerForecaster fits with it as a prior over the joints' rotations.
+  const std::vector<float>& pose_covariance() const;
   // The normalization both ways, as the engine applies it (read-only, like the model).
   const Normalizer& normalizer() const;
 

@@ -234,6 +234,32 @@ std::vector<float> finite_f32(const SafetensorsFile& f, const std::string& name)
   return v;
 }
 
+// The optional pose prior (docs/FORMAT.md, tools/pose_prior.py): a covariance, so finite,
+// symmetric (to float rounding) and with no negative variance; nothing when absent.
+void load_pose_covariance(const SafetensorsFile& f, const Config& cfg, std::vector<float>* out) {
+  const std::string name = "prior.pose_covariance";
+  if (f.entries().count(name) == 0) return;
+  if (cfg.representation != Representation::kAngles)
+    fail(f.path(), "tensor '" + name + "': a pose prior is over joint rotations; a positions model has none");
+  expect_tensor(f, name, "F32", {cfg.raw_dim, cfg.raw_dim});
+  std::vector<float> c = finite_f32(f, name);
+  const size_t n = static_cast<size_t>(cfg.raw_dim);
+  for (size_t i = 0; i < n; ++i) {
+    const float v = c[i * n + i];
+    if (!(v >= 0))
+      fail(f.path(), "tensor '" + name + "': variance [" + std::to_string(i) + ", " + std::to_string(i) +
+                         "] is negative (" + float_text(v) + ")");
+    for (size_t j = 0; j < i; ++j) {
+      const float a = c[i * n + j], b = c[j * n + i];
+      if (std::abs(a - b) > 1e-6f * (1.f + std::abs(a)))
+        fail(f.path(), "tensor '" + name + "': not symmetric: [" + std::to_string(i) + ", " + std::to_string(j) +
+                           "] = " + float_text(a) + " but [" + std::to_string(j) + ", " + std::to_string(i) +
+                           "] = " + float_text(b));
+    }
+  }
+  *out = std::move(c);
+}
+
 // The network weights of docs/FORMAT.md (norm.* excluded), the only tensors parameter_count() counts.
 bool is_network_tensor(const std::string& name) {
   for (const char* prefix : {"long.", "short."})
@@ -529,6 +555,7 @@ int64_t Model::multiply_adds(int horizon) const {
 }
 
 const std::vector<float>& Model::mean_pose() const { return impl_->norm.mean; }
+const std::vector<float>& Model::pose_covariance() const { return impl_->pose_covariance; }
 const Normalizer& Model::normalizer() const { return impl_->norm; }
 
 void Model::normalized_extent(const float* raw, int frames, float* extent) const {
@@ -653,6 +680,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) {
     norm.used_mean.push_back(norm.mean[static_cast<size_t>(dims[i])]);
     norm.used_std.push_back(s);
   }
+  load_pose_covariance(f, cfg, &impl->pose_covariance);
   return std::shared_ptr<const Model>(new Model(std::move(impl)));
 }
 

@@ -99,6 +99,7 @@ struct Model::Impl {
   DenseLayer long_classes;  // long features x classes
   ForwardPlan plan;
   Normalizer norm;
+  std::vector<float> pose_covariance;  // raw_dim x raw_dim, or empty (prior.pose_covariance)
 };
 
 // The loaded model's internals, for the engine's own code (and its white-box tests).

@@ -24,6 +24,17 @@ namespace {
 constexpr double kNoiseMm = 10.0;
 // Weight of the prior (squared spreads from the training mean) against the positions.
 constexpr double kPriorWeight = 0.05;
+// The same with the training poses' full covariance (Model::pose_covariance): a Mahalanobis
+// distance, larger than the diagonal's for the same pose, so weighted on its own. Chosen by
+// bench/tracker_targets --split train (h36m17, clean at 80 / 400 / 1000 ms): 0.01, 0.05,
+// 0.1, 0.2, 0.5 and 1 give 1.66 / 1.88 / 1.97, 1.46 / 1.66 / 1.84, 1.38 / 1.58 / 1.76, 1.37 /
+// 1.56 / 1.75, 1.42 / 1.58 / 1.76 and 1.55 / 1.63 / 1.82 (the diagonal prior: 1.60 / 1.84 /
+// 2.06); with 20 mm noise 0.05 and 0.1 tie (1.97 / 1.72 / 1.90), 0.2 is worse (2.03 / 1.77 /
+// 1.95). The smoothing and noise settings below, swept again with it, stay where they were.
+constexpr double kCovariancePriorWeight = 0.1;
+// Added to the covariance's diagonal (rad^2) before it is inverted: a few rotations are
+// nearly collinear in the training data (the spine's joints bend together).
+constexpr double kCovarianceRidge = 1e-4;
 // Weight of staying near the previous frame's rotation (squared radians), which settles what
 // neither the positions nor the prior decide.
 constexpr double kSmoothWeight = 1.0;
@@ -141,6 +152,16 @@ struct TrackerForecaster::State {
   PositionsInState prior;     // the model's mean and weights
   std::vector<int> free;      // parameters the fit moves; the rest are held at the prior's mean
   std::vector<char> affects;  // per joint: whether its rotation moves a fitted joint
+  // With the model's pose covariance: the prior over the free rotations (free[6:]) is
+  // |whiten (x_f - mean_f)|^2, their Mahalanobis distance from the training mean (whiten =
+  // L^-1, L L^T their covariance), and the rotations no given joint shows (`held`) are
+  // placed at their mean given the free ones, mean_h + follow (x_f - mean_f): a twist or a
+  // hand goes where the training poses put it with the rest of the body, not at its average.
+  bool covariance = false;
+  std::vector<int> held;
+  Eigen::MatrixXd whiten, follow;
+  void use_pose_covariance(const std::vector<float>& c);
+  void place_held(Params& x) const;
   // The person: size (running least squares over the frames) and attached points' offsets
   // in their carrier's frame (running weighted means).
   double scale_num = 0, scale_den = 0, scale = 1;
@@ -215,6 +236,7 @@ struct TrackerForecaster::State {
       for (int c = 0; c < 3; ++c)
         if (affects[static_cast<size_t>(j)] && std::isfinite(prior.prior_weight[3 + 3 * j + c]))
           free.push_back(3 + 3 * j + c);
+    if (!positions && !model->pose_covariance().empty()) use_pose_covariance(model->pose_covariance());
     find_bone_pairs();
     find_mirrors();
     attach_sum.assign(resolved.size(), Vec3::Zero());
@@ -358,14 +380,21 @@ void TrackerForecaster::State::residuals(const Params& x, const Params* previous
           std::sqrt(weight[t]) / noise_mm * (landmark(resolved[t], pose) - observed[t]);
   // The prior and the previous frame bear on the joints' rotations, never on the root's
   // pose: where the person stands and faces is theirs.
-  for (int d : free) {
-    if (d >= 6) {
-      const double z = x[d] - prior.prior_mean[static_cast<size_t>(d)];
-      r[static_cast<Eigen::Index>(k)] = std::sqrt(kPriorWeight * prior.prior_weight[static_cast<size_t>(d)]) * z;
-      if (previous) r[static_cast<Eigen::Index>(k + 1)] = std::sqrt(kSmoothWeight) * (x[d] - (*previous)[d]);
+  const auto off_mean = [&](size_t i) { return x[free[i]] - prior.prior_mean[static_cast<size_t>(free[i])]; };
+  for (size_t i = 6; i < free.size(); ++i) {
+    const int d = free[i];
+    const Eigen::Index row = static_cast<Eigen::Index>(k + 2 * i);
+    if (covariance) {  // row i - 6 of whiten (lower triangular) times x_f - mean_f
+      double z = 0;
+      for (size_t j = 6; j <= i; ++j)
+        z += whiten(static_cast<Eigen::Index>(i - 6), static_cast<Eigen::Index>(j - 6)) * off_mean(j);
+      r[row] = std::sqrt(kCovariancePriorWeight) * z;
+    } else {
+      r[row] = std::sqrt(kPriorWeight * prior.prior_weight[static_cast<size_t>(d)]) * off_mean(i);
     }
-    k += 2;
+    if (previous) r[row + 1] = std::sqrt(kSmoothWeight) * (x[d] - (*previous)[d]);
   }
+  k += 2 * free.size();
   // The root's acceleration: its motion since the previous frame against the previous
   // frame's own, each in the root's frame of its start (so the same for a turned input).
   // Human3.6M's model reads the root's motion, where a tracker's noise is at its loudest.
@@ -380,6 +409,39 @@ void TrackerForecaster::State::residuals(const Params& x, const Params* previous
     const double w = std::sqrt(root_smooth * kSmoothWeight);
     r.segment<3>(static_cast<Eigen::Index>(k)) = w * change.angle() * change.axis();
     r.segment<3>(static_cast<Eigen::Index>(k + 3)) = w * 1e-2 * (v0 - v1);
+  }
+}
+
+void TrackerForecaster::State::use_pose_covariance(const std::vector<float>& c) {
+  const int dim = sk.raw_dim;
+  const auto cov = [&](int a, int b) { return static_cast<double>(c[static_cast<size_t>(a) * dim + b]); };
+  const std::vector<int> shown(free.begin() + 6, free.end());
+  for (int d = 6; d < dim; ++d)
+    if (std::isfinite(prior.prior_weight[static_cast<size_t>(d)]) && cov(d, d) > 0 &&
+        std::find(shown.begin(), shown.end(), d) == shown.end())
+      held.push_back(d);
+  const Eigen::Index p = static_cast<Eigen::Index>(shown.size()), h = static_cast<Eigen::Index>(held.size());
+  Eigen::MatrixXd ss(p, p), sh(p, h);
+  for (Eigen::Index i = 0; i < p; ++i) {
+    for (Eigen::Index j = 0; j < p; ++j) ss(i, j) = cov(shown[i], shown[j]);
+    ss(i, i) += kCovarianceRidge;
+    for (Eigen::Index j = 0; j < h; ++j) sh(i, j) = cov(shown[i], held[j]);
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(ss);
+  if (llt.info() != Eigen::Success) return;  // (not positive definite even with the ridge: the diagonal prior)
+  whiten = llt.matrixL().solve(Eigen::MatrixXd::Identity(p, p));
+  follow = llt.solve(sh).transpose();
+  covariance = true;
+}
+
+void TrackerForecaster::State::place_held(Params& x) const {
+  if (!covariance) return;
+  for (size_t k = 0; k < held.size(); ++k) {
+    double v = prior.prior_mean[static_cast<size_t>(held[k])];
+    for (size_t i = 6; i < free.size(); ++i)
+      v += follow(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(i - 6)) *
+           (x[free[i]] - prior.prior_mean[static_cast<size_t>(free[i])]);
+    x[held[k]] = v;
   }
 }
 
@@ -661,6 +723,7 @@ TrackerFit TrackerForecaster::State::fit_frame() {
     const double ratio = (s.observed[p.a] - s.observed[p.b]).norm() / (s.scale * p.rest_mm);
     if (ratio < 0.7 || ratio > 1.3) result.bones_off.push_back(s.set.joints[p.a] + "-" + s.set.joints[p.b]);
   }
+  s.place_held(x);
   s.frames.push(x);
   s.smooth_frames();
   ++s.pushed;
