@@ -15,7 +15,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
@@ -64,44 +63,25 @@ struct Condition {
   // landmarks (the hands' and feet's ends, the head's, for h36m17) at the training mean, as
   // the fit holds them: what the set cannot show costs this much.
   bool unseen_at_mean = false;
-  // The same, with those rotations at their mean given the shown ones (the linear
-  // regression of the CMU training frames' covariance): what a full-covariance prior could
-  // at best recover of them. CMU only.
+  // The same, with those rotations at their mean given the true shown ones (the linear
+  // regression of the model file's pose covariance, the prior TrackerForecaster fits with):
+  // what that prior could at best recover of them. Models with a pose prior only.
   bool unseen_conditional = false;
 };
 
-// Mean and covariance of the raw poses of the CMU training files of the model's actions
-// (every second row, as the model was trained; not walking_extra): the data a
-// full-covariance prior would be estimated from.
+// The model file's pose prior (Model::pose_covariance, about its mean pose): what
+// TrackerForecaster's fit reads.
 struct PoseCovariance {
   Eigen::VectorXd mean;
   Eigen::MatrixXd cov;
 };
 
-PoseCovariance cmu_training_covariance(const std::string& cmu_root, const std::vector<std::string>& actions, int dim) {
-  std::vector<std::string> files;
-  for (const std::string& action : actions) {
-    const std::filesystem::path dir = cmu_root + "/train/" + action;
-    if (!std::filesystem::is_directory(dir)) continue;  // washwindow has test files only
-    for (const auto& f : std::filesystem::directory_iterator(dir))
-      if (f.path().extension() == ".txt") files.push_back(f.path().string());
-  }
-  std::sort(files.begin(), files.end());
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(dim);
-  Eigen::MatrixXd outer = Eigen::MatrixXd::Zero(dim, dim);
-  int64_t n = 0;
-  for (const std::string& path : files) {
-    const convmotion::PoseFile f = convmotion::read_pose_file(path, dim, 2);
-    const Eigen::MatrixXd x =
-        Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>>(f.values.data(), dim, f.frames)
-            .cast<double>();
-    sum += x.rowwise().sum();
-    outer += x * x.transpose();
-    n += f.frames;
-  }
+PoseCovariance model_pose_covariance(const convmotion::Model& model, int dim) {
   PoseCovariance pc;
-  pc.mean = sum / static_cast<double>(n);
-  pc.cov = (outer - static_cast<double>(n) * pc.mean * pc.mean.transpose()) / static_cast<double>(n - 1);
+  pc.mean = Eigen::Map<const Eigen::VectorXf>(model.mean_pose().data(), dim).cast<double>();
+  pc.cov = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+               model.pose_covariance().data(), dim, dim)
+               .cast<double>();
   return pc;
 }
 
@@ -339,8 +319,8 @@ int main(int argc, char** argv) {
         {"h36m17, warm start: 10 frames after a reset", "h36m17", 0, 1, false, false, true},
         {"(cause) true angles, the rotations h36m17 does not show at the training mean", "h36m17", 0, 1, false, false,
          false, true},
-        {"(bound) the same, those rotations at their mean given the shown ones (training covariance)", "h36m17", 0, 1,
-         false, false, false, true, true},
+        {"(bound) the same, those rotations at their mean given the true shown ones (the file's pose covariance)",
+         "h36m17", 0, 1, false, false, false, true, true},
     };
     PoseCovariance covariance;
     std::printf("%s: %zu; %s model %s\n\n", source.c_str(), windows.size(), positions ? "positions" : "angles",
@@ -350,9 +330,8 @@ int main(int argc, char** argv) {
     for (const Condition& c : conditions) {
       if (std::string(c.name).find(only) == std::string::npos) continue;
       if (positions && c.unseen_at_mean) continue;  // a positions model has no rotations to hold
-      if (c.unseen_conditional && sk.kind != convmotion::SkeletonKind::kCmu) continue;
-      if (c.unseen_conditional && covariance.mean.size() == 0)
-        covariance = cmu_training_covariance(data + "/cmu_mocap", model->config().classes, dim);
+      if (c.unseen_conditional && model->pose_covariance().empty()) continue;  // the file has no pose prior
+      if (c.unseen_conditional && covariance.mean.size() == 0) covariance = model_pose_covariance(*model, dim);
       const JointSet set = std::string(c.set) == "model" ? convmotion::model_joint_subset(sk, sk.joint_names)
                                                          : convmotion::joint_set(c.set);
       const std::vector<convmotion::ResolvedJoint> r = convmotion::resolve_joint_set(sk, set);

@@ -62,9 +62,6 @@ trap 'rm -rf "$tmp"' EXIT
 # Everything is written beside the repository first: a failure before the renames at the end
 # leaves the shipped files as they were.
 $py -m tools.export --checkpoint "$ckpt" --output "$tmp/$w"
-if [ "$dataset" = cmu ]; then  # the pose prior TrackerForecaster fits with (docs/FORMAT.md)
-  $py -m tools.pose_prior --weights "$tmp/$w" --data "$data" --output "$tmp/$w"
-fi
 $py - "$replace" "$tmp/provenance.json" "weights/$provenance" "$w" "${stages[@]}" <<'PY'
 import json, os, sys
 replace, out, old, name, paths = sys.argv[1] == "1", sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:]
@@ -86,6 +83,14 @@ with open(out, "w") as f:
     json.dump(d, f, indent=1)
     f.write("\n")
 PY
+if [ "$dataset" = cmu ]; then
+  # The pose prior TrackerForecaster fits with (docs/FORMAT.md), over the frames the model was
+  # trained on: walking_extra's too where a stage drew windows from them.
+  extra=$($py -c 'import json, sys; print(any(s.get("extra_walking") for s in json.load(open(sys.argv[1]))["stages"]))' \
+    "$tmp/provenance.json")
+  $py -m tools.pose_prior --weights "$tmp/$w" --data "$data" --output "$tmp/$w" \
+    $([ "$extra" = True ] && echo --extra-walking)
+fi
 $mp eval -m "$tmp/$w" -d "$data" --json > "$tmp/eval8.json"
 $mp eval -m "$tmp/$w" -d "$data" --windows 64 --json > "$tmp/eval64.json"
 $py -m tools.eval_fixture eval --model "$tmp/$w" --data "$data" --out "$tmp/$dataset.eval.json"

@@ -632,14 +632,16 @@ def main(argv=None):
     write_card(args.out, cmu_card(sha, size, report8, report64, prov, cpu, total_h, shapes))
 
 
-def prior_row(shapes):
+def prior_row(shapes, extra_walking=False):
     """The card's table row for the optional pose prior (tools/pose_prior.py), or nothing."""
     shape = shapes.get("prior.pose_covariance")
     if not shape:
         return ""
-    return (f"| pose prior | `prior.pose_covariance`, {shape[0]} x {shape[1]}: the covariance of the raw training "
-            "frames the normalization came from (`tools/pose_prior.py`), read by TrackerForecaster's fit, not by "
-            "the network |\n")
+    frames = ("the raw training frames the normalization came from and train/walking_extra's (which a stage "
+              "trained on; `--extra-walking`), about `norm.mean`" if extra_walking
+              else "the raw training frames the normalization came from")
+    return (f"| pose prior | `prior.pose_covariance`, {shape[0]} x {shape[1]}: the covariance of {frames} "
+            "(`tools/pose_prior.py`), read by TrackerForecaster's fit, not by the network |\n")
 
 
 def cmu_card(sha, size, report8, report64, prov, cpu, total_h, shapes=None):
@@ -675,7 +677,7 @@ validation table is that run's own record, kept in `weights/provenance.json`.
 | network | valid padding, D = 70 of 117 raw dims, seed 50 frames (long-term encoder: first 49), window 20, channels 64/128/128, hidden 512, decoder 512, 3,373,390 parameters |
 | classes | {", ".join(report8.get("classes", [])) or "basketball, basketball_signal, directing_traffic, jumping, running, soccer, walking, washwindow"} (long-term encoder logits, trained with cross-entropy weight {last.get("cls_weight")}) |
 | frames | 40 ms apart (the data files' every second row) |
-{prior_row(shapes or {})}
+{prior_row(shapes or {}, bool(extra))}
 ## Training
 
 - Data: `../shared/data/cmu_mocap/train/`, the 7 actions with training files (33,794 raw

@@ -55,6 +55,22 @@ def test_the_covariance_of_the_training_frames_is_added_and_the_rest_kept(tmp_pa
     export.load(out)  # the Python loader reads it too (the extra tensor is ignored)
 
 
+def test_walking_extra_adds_its_frames_about_the_files_mean(tmp_path):
+    frames = make_dataset(str(tmp_path / "data"), np.random.default_rng(1))
+    walk = np.random.default_rng(2).normal(size=(30, 117)) * 0.2 + 0.4
+    os.makedirs(tmp_path / "data" / "train" / "walking_extra")
+    np.savetxt(tmp_path / "data" / "train" / "walking_extra" / "walking_1.txt", walk, delimiter=",", fmt="%.8f")
+    walk = np.loadtxt(tmp_path / "data" / "train" / "walking_extra" / "walking_1.txt", delimiter=",")
+    src, out = str(tmp_path / "m.safetensors"), str(tmp_path / "p.safetensors")
+    make_model(src, frames)  # the statistics: without walking_extra, as train.py's
+    args = ["--weights", src, "--data", str(tmp_path / "data"), "--output", out, "--extra-walking"]
+    assert pose_prior.main(args) == 0
+    with safe_open(out, framework="np") as f:
+        cov, mean = f.get_tensor(pose_prior.TENSOR), f.get_tensor("norm.mean").astype(np.float64)
+    every = np.concatenate([frames, walk]) - mean
+    np.testing.assert_allclose(cov, every.T @ every / len(every), rtol=1e-5, atol=1e-7)
+
+
 def test_data_that_did_not_make_the_statistics_is_refused(tmp_path, capsys):
     frames = make_dataset(str(tmp_path / "data"), np.random.default_rng(1))
     src = str(tmp_path / "m.safetensors")

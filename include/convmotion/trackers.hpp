@@ -1,7 +1,9 @@
 // Forecasts from what real trackers send: a tracker's own joint set (a named one, a subset of
 // the model's joints, or a user's map in JSON), its units and up axis, missing joints and
 // per-joint confidence, fitted to the model's skeleton in the least-squares sense with the
-// model's prior, and the forecast given back in the tracker's joints, frame and units.
+// model's prior (its training poses' covariance where the file carries one, as the shipped
+// CMU model does: what the joints leave open goes where the training poses put it given the
+// rest), and the forecast given back in the tracker's joints, frame and units.
 //
 //   auto model = convmotion::Model::load("cmu.safetensors");
 //   convmotion::TrackerForecaster t(model, convmotion::joint_set("h36m17"),
