@@ -7,7 +7,7 @@
 // --model weights/h36m-xyz.safetensors: a positions model, its reference the forecast from the
 // true root-relative positions put where the seed's last root stood; --split train: CMU
 // training windows, where the fit's settings are tuned; --only TEXT: the conditions whose name
-// holds it)
+// holds it; --windows N: CMU windows a file, 4 by default)
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
@@ -49,7 +49,7 @@ const char* const kTuneFiles[] = {"basketball/basketball_5.txt",
                                   "walking_extra/walking_50.txt",
                                   "walking_extra/walking_51.txt",
                                   "walking_extra/walking_52.txt"};
-constexpr int kWindowsPerFile = 4, kSeed = 50, kHorizon = 25;
+constexpr int kSeed = 50, kHorizon = 25;
 constexpr int kReport[] = {1, 9, 24};  // 80, 400, 1000 ms at 40 ms a frame
 
 struct Condition {
@@ -222,14 +222,51 @@ void place_at_root(const Skeleton& sk, double size, const convmotion::Config& cf
   }
 }
 
+// One window's error and reference at the reported horizons (frames x joints x 3 each).
+void record(std::vector<std::array<double, 6>>& per_window, const std::vector<float>& future,
+            const std::vector<float>& reference, const std::vector<float>& truth, size_t joints) {
+  std::array<double, 6> w{};
+  for (int k = 0; k < 3; ++k) {
+    const size_t at = static_cast<size_t>(kReport[k]) * joints * 3;
+    w[static_cast<size_t>(k)] = mean_distance(future.data() + at, truth.data() + at, joints);
+    w[static_cast<size_t>(3 + k)] = mean_distance(reference.data() + at, truth.data() + at, joints);
+  }
+  per_window.push_back(w);
+}
+
+// The 95 % percentile interval of each horizon's ratio (summed error over summed reference)
+// over 2,000 resamplings of the windows with replacement (paired: a window's error and
+// reference together), a fixed seed: how far the ratio could move on other windows like these.
+std::array<std::pair<double, double>, 3> ratio_intervals(const std::vector<std::array<double, 6>>& per_window) {
+  constexpr int kResamples = 2000;
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<size_t> pick(0, per_window.size() - 1);
+  std::array<std::vector<double>, 3> ratios;
+  for (int b = 0; b < kResamples; ++b) {
+    std::array<double, 6> sum{};
+    for (size_t i = 0; i < per_window.size(); ++i) {
+      const std::array<double, 6>& w = per_window[pick(rng)];
+      for (size_t k = 0; k < 6; ++k) sum[k] += w[k];
+    }
+    for (size_t k = 0; k < 3; ++k) ratios[k].push_back(sum[k] / sum[3 + k]);
+  }
+  std::array<std::pair<double, double>, 3> out;
+  for (size_t k = 0; k < 3; ++k) {
+    std::sort(ratios[k].begin(), ratios[k].end());
+    out[k] = {ratios[k][kResamples * 25 / 1000], ratios[k][kResamples * 975 / 1000 - 1]};
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string data = "../shared/data", model_path = "weights/cmu.safetensors", subject = "S5", split = "test", only;
+  int windows_per_file = 4;  // CMU: cmu_window_starts per file
   for (int i = 1; i < argc; i += 2) {
     const char* usage =
         "usage: tracker_targets [--data DIR] [--model FILE] [--subject S5] [--split test|train] "
-        "[--only ROW]";
+        "[--only ROW] [--windows N]";
     if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf("%s\n", usage);
       return 0;
@@ -248,10 +285,18 @@ int main(int argc, char** argv) {
       split = argv[i + 1];
     else if (!std::strcmp(argv[i], "--only"))
       only = argv[i + 1];
-    else {
-      std::fprintf(stderr,
-                   "tracker_targets: unknown option %s (options: --data, --model, --subject, --split, --only)\n",
-                   argv[i]);
+    else if (!std::strcmp(argv[i], "--windows")) {
+      char* end = nullptr;
+      windows_per_file = static_cast<int>(std::strtol(argv[i + 1], &end, 10));
+      if (*end != '\0' || windows_per_file < 1 || windows_per_file > 64) {
+        std::fprintf(stderr, "tracker_targets: --windows must be a whole number from 1 to 64, got %s\n", argv[i + 1]);
+        return 2;
+      }
+    } else {
+      std::fprintf(
+          stderr,
+          "tracker_targets: unknown option %s (options: --data, --model, --subject, --split, --only, --windows)\n",
+          argv[i]);
       return 2;
     }
   }
@@ -285,11 +330,11 @@ int main(int argc, char** argv) {
       for (const char* file : train ? std::vector<const char*>(std::begin(kTuneFiles), std::end(kTuneFiles))
                                     : std::vector<const char*>(std::begin(kFiles), std::end(kFiles))) {
         const convmotion::PoseFile f = convmotion::read_pose_file(data + "/cmu_mocap/" + split + "/" + file, dim, 2);
-        for (int64_t start : convmotion::eval::cmu_window_starts(f.frames, kSeed + kHorizon, kWindowsPerFile))
+        for (int64_t start : convmotion::eval::cmu_window_starts(f.frames, kSeed + kHorizon, windows_per_file))
           add_window(f.values.data() + start * dim);
       }
-      source = train ? "CMU training windows (for tuning): 4 from each of 10 files"
-                     : "CMU test windows: 4 from each of 10 files";
+      source = std::string(train ? "CMU training windows (for tuning): " : "CMU test windows: ") +
+               std::to_string(windows_per_file) + " from each of 10 files";
     } else {  // Human3.6M (S5 unless --subject): the protocol's first 2 windows of each action
       int actions = 0;
       for (const std::string& action : convmotion::eval::protocol_actions(convmotion::eval::Protocol::kH36m)) {
@@ -325,8 +370,10 @@ int main(int argc, char** argv) {
     PoseCovariance covariance;
     std::printf("%s: %zu; %s model %s\n\n", source.c_str(), windows.size(), positions ? "positions" : "angles",
                 model_path.c_str());
-    std::printf("| what the tracker sends | ratio at 80 / 400 / 1000 ms | MPJPE mm (reference) | frames refused |\n");
-    std::printf("|---|---|---|---|\n");
+    std::printf(
+        "| what the tracker sends | ratio at 80 / 400 / 1000 ms | its 95 %% interval (windows resampled) | MPJPE mm "
+        "(reference) | frames refused |\n");
+    std::printf("|---|---|---|---|---|\n");
     for (const Condition& c : conditions) {
       if (std::string(c.name).find(only) == std::string::npos) continue;
       if (positions && c.unseen_at_mean) continue;  // a positions model has no rotations to hold
@@ -346,6 +393,7 @@ int main(int argc, char** argv) {
       std::mt19937 rng(7);
       std::normal_distribution<double> noise(0.0, c.noise_mm > 0 ? c.noise_mm : 1.0);
       double err[3] = {0, 0, 0}, ref[3] = {0, 0, 0};
+      std::vector<std::array<double, 6>> per_window;  // this row's error and reference at the 3 horizons
       int refused = 0, pushes = 0;
       for (const Window& w : windows) {
         std::vector<float> seed_xyz(static_cast<size_t>(kSeed) * 3 * sk.joints), truth_xyz(kHorizon * 3 * sk.joints),
@@ -381,6 +429,7 @@ int main(int argc, char** argv) {
             err[k] += mean_distance(future.data() + at, truth.data() + at, r.size());
             ref[k] += mean_distance(reference.data() + at, truth.data() + at, r.size());
           }
+          record(per_window, future, reference, truth, r.size());
           continue;
         }
         std::vector<float> tracked = convmotion::testing::tracker_view(sk, set, seed_xyz, kSeed);
@@ -414,11 +463,17 @@ int main(int argc, char** argv) {
           err[k] += mean_distance(future.data() + at, truth.data() + at, r.size());
           ref[k] += mean_distance(reference.data() + at, truth.data() + at, r.size());
         }
+        record(per_window, future, reference, truth, r.size());
       }
-      std::printf("| %s | %.2f / %.2f / %.2f | %.1f / %.1f / %.1f (%.1f / %.1f / %.1f) | %d of %d |\n", c.name,
-                  err[0] / ref[0], err[1] / ref[1], err[2] / ref[2], err[0] / windows.size(), err[1] / windows.size(),
-                  err[2] / windows.size(), ref[0] / windows.size(), ref[1] / windows.size(), ref[2] / windows.size(),
-                  refused, pushes);
+      const std::array<std::pair<double, double>, 3> ci = ratio_intervals(per_window);
+      std::printf(
+          "| %s | %.2f / %.2f / %.2f | %.2f-%.2f / %.2f-%.2f / %.2f-%.2f | %.1f / %.1f / %.1f (%.1f / %.1f / %.1f) | "
+          "%d "
+          "of %d |\n",
+          c.name, err[0] / ref[0], err[1] / ref[1], err[2] / ref[2], ci[0].first, ci[0].second, ci[1].first,
+          ci[1].second, ci[2].first, ci[2].second, err[0] / windows.size(), err[1] / windows.size(),
+          err[2] / windows.size(), ref[0] / windows.size(), ref[1] / windows.size(), ref[2] / windows.size(), refused,
+          pushes);
       std::fflush(stdout);
     }
   } catch (const convmotion::Error& e) {
