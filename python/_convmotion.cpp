@@ -533,6 +533,13 @@ NB_MODULE(_convmotion, m) {
              const size_t n = mean.size();
              return to_numpy(std::move(mean), {n});
            })
+      .def("pose_covariance",
+           [](const convmotion::Model& mo) -> nb::object {
+             if (mo.pose_covariance().empty()) return nb::none();
+             std::vector<float> c = mo.pose_covariance();
+             const size_t n = mo.mean_pose().size();
+             return nb::cast(to_numpy(std::move(c), {n, n}));
+           })
       .def("multiply_adds", &convmotion::Model::multiply_adds, "horizon"_a)
       .def("normalized_extent", &normalized_extent, "poses"_a);
   m.attr("DIVERGENCE_THRESHOLD") = convmotion::Model::kDivergenceThreshold;

@@ -201,6 +201,13 @@ class Model:
         """The training data's mean raw pose (norm.mean), float32 (raw_dim,)."""
         return self._m.mean_pose()
 
+    @property
+    def pose_covariance(self) -> np.ndarray | None:
+        """The training poses' covariance, float32 (raw_dim, raw_dim), where the file carries
+        one (prior.pose_covariance, as the shipped CMU model does): the prior TrackerForecaster
+        fits with. None otherwise."""
+        return self._m.pose_covariance()
+
     def multiply_adds(self, horizon: int) -> int:
         """Multiply-adds of one forecast of `horizon` frames at batch 1, counted naively."""
         return int(self._m.multiply_adds(_as_count(horizon, "horizon")))

@@ -56,6 +56,9 @@ def test_the_cmu_model_ships_inside_the_package_and_is_the_repositorys(model):
     assert open(p, "rb").read() == open(MODEL, "rb").read()
     assert model.path == p and model.parameter_count == 3_373_390
     assert "cmu" in convmotion.models.available()
+    cov = model.pose_covariance  # the tracker fit's prior (docs/FORMAT.md)
+    assert cov.dtype == np.float32 and cov.shape == (117, 117) and np.array_equal(cov, cov.T)
+    assert (np.diag(cov) >= 0).all() and np.diag(cov)[6:].max() > 0
 
 
 def test_the_h36m_model_is_not_shipped_and_says_its_licence_where_it_is_loaded(monkeypatch):
