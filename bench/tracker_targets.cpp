@@ -7,7 +7,7 @@
 // --model weights/h36m-xyz.safetensors: a positions model, its reference the forecast from the
 // true root-relative positions put where the seed's last root stood; --split train: CMU
 // training windows, where the fit's settings are tuned; --only TEXT: the conditions whose name
-// holds it; --windows N: CMU windows a file, 4 by default)
+// holds it; --windows N: CMU windows a file, 16 by default: 160 windows)
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
@@ -262,7 +262,7 @@ std::array<std::pair<double, double>, 3> ratio_intervals(const std::vector<std::
 
 int main(int argc, char** argv) {
   std::string data = "../shared/data", model_path = "weights/cmu.safetensors", subject = "S5", split = "test", only;
-  int windows_per_file = 4;  // CMU: cmu_window_starts per file
+  int windows_per_file = 16;  // CMU: cmu_window_starts per file
   for (int i = 1; i < argc; i += 2) {
     const char* usage =
         "usage: tracker_targets [--data DIR] [--model FILE] [--subject S5] [--split test|train] "
