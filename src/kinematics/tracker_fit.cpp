@@ -25,12 +25,13 @@ constexpr double kNoiseMm = 10.0;
 // Weight of the prior (squared spreads from the training mean) against the positions.
 constexpr double kPriorWeight = 0.05;
 // The same with the training poses' full covariance (Model::pose_covariance): a Mahalanobis
-// distance, larger than the diagonal's for the same pose, so weighted on its own. Chosen by
-// bench/tracker_targets --split train (h36m17, clean at 80 / 400 / 1000 ms): 0.01, 0.05,
-// 0.1, 0.2, 0.5 and 1 give 1.66 / 1.88 / 1.97, 1.46 / 1.66 / 1.84, 1.38 / 1.58 / 1.76, 1.37 /
-// 1.56 / 1.75, 1.42 / 1.58 / 1.76 and 1.55 / 1.63 / 1.82 (the diagonal prior: 1.60 / 1.84 /
-// 2.06); with 20 mm noise 0.05 and 0.1 tie (1.97 / 1.72 / 1.90), 0.2 is worse (2.03 / 1.77 /
-// 1.95). The smoothing and noise settings below, swept again with it, stay where they were.
+// distance, larger than the diagonal's for the same pose, so weighted on its own. Chosen with
+// the shipped CMU model's covariance by bench/tracker_targets --split train --windows 4
+// (h36m17 at 80 / 400 / 1000 ms): clean, 0.05, 0.1, 0.2 and 0.5 give 1.56 / 1.68 / 1.91,
+// 1.42 / 1.59 / 1.76, 1.40 / 1.56 / 1.74 and 1.41 / 1.56 / 1.74 (the diagonal prior: 1.60 /
+// 1.84 / 2.06); with 20 mm noise 1.97 / 1.71 / 1.89, 1.95 / 1.70 / 1.90, 1.98 / 1.72 / 1.92
+// and 2.20 / 1.82 / 2.04: 0.1, good for both. The smoothing and noise settings below, swept
+// again with it, stay where they were.
 constexpr double kCovariancePriorWeight = 0.1;
 // Added to the covariance's diagonal (rad^2) before it is inverted: a few rotations are
 // nearly collinear in the training data (the spine's joints bend together).
