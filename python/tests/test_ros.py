@@ -286,18 +286,18 @@ def test_an_implausible_stream_is_reported_in_its_diagnostics(harness, stream):
 def test_a_diverged_stream_is_reported_in_its_diagnostics(harness, stream, model):
     times, xyz = stream
     # 20 cm noise on every coordinate: the fit (weighted by the measured noise, with the
-    # model's prior) keeps the seed near the training data, so at the library's 50 standard
-    # deviations the forecast stays in range; at a stricter divergence_threshold of 3 it
-    # leaves it. The frame where it does is the library's own TrackerForecaster's, fed the
-    # same frames.
+    # model's pose prior) keeps the seed near the training data, so at the library's 50
+    # standard deviations the forecast stays in range; at a stricter divergence_threshold of 2
+    # it leaves it (its largest extent is 2.6: 3 was enough before the pose covariance). The
+    # frame where it does is the library's own TrackerForecaster's, fed the same frames.
     noisy = xyz + np.random.default_rng(0).normal(0, 0.2, xyz.shape).astype(np.float32)
-    threshold = 3.0
+    threshold = 2.0
     own = convmotion.TrackerForecaster(model, "h36m17", units="m", up="z")
     for f in range(40):
         own.push(noisy[f], times[f])
     extent = model.normalized_extent(convmotion.Forecaster(model).forecast(own.solved_seed(), HORIZON))
     over = np.nonzero(extent > threshold)[0]
-    assert len(over), "the noisy stream's forecast stays within 3 standard deviations: no divergence to report"
+    assert len(over), "the noisy stream's forecast stays within 2 standard deviations: no divergence to report"
     assert extent.max() < convmotion.DIVERGENCE_THRESHOLD
     for body, params, expected in (("b0", {}, None), ("b1", {"divergence_threshold": threshold}, int(over[0]))):
         h = harness(**params)
