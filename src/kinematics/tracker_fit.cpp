@@ -428,10 +428,13 @@ void TrackerForecaster::State::use_pose_covariance(const std::vector<float>& c) 
     ss(i, i) += kCovarianceRidge;
     for (Eigen::Index j = 0; j < h; ++j) sh(i, j) = cov(shown[i], held[j]);
   }
+  if (p == 0) return;  // (no rotation to fit: nothing for a prior to do)
   const Eigen::LLT<Eigen::MatrixXd> llt(ss);
   if (llt.info() != Eigen::Success) return;  // (not positive definite even with the ridge: the diagonal prior)
   whiten = llt.matrixL().solve(Eigen::MatrixXd::Identity(p, p));
-  follow = llt.solve(sh).transpose();
+  // (Every rotation shown, as for the model's own joints: nothing to follow. Eigen's solve
+  // with no right-hand side binds a reference to its null data, which UBSan reports.)
+  if (h > 0) follow = llt.solve(sh).transpose();
   covariance = true;
 }
 
