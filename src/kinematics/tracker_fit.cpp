@@ -417,6 +417,7 @@ void TrackerForecaster::State::use_pose_covariance(const std::vector<float>& c) 
   const int dim = sk.raw_dim;
   const auto cov = [&](int a, int b) { return static_cast<double>(c[static_cast<size_t>(a) * dim + b]); };
   const std::vector<int> shown(free.begin() + 6, free.end());
+  if (shown.empty()) return;  // (no rotation to fit: nothing for a prior to do)
   for (int d = 6; d < dim; ++d)
     if (std::isfinite(prior.prior_weight[static_cast<size_t>(d)]) && cov(d, d) > 0 &&
         std::find(shown.begin(), shown.end(), d) == shown.end())
@@ -428,7 +429,6 @@ void TrackerForecaster::State::use_pose_covariance(const std::vector<float>& c) 
     ss(i, i) += kCovarianceRidge;
     for (Eigen::Index j = 0; j < h; ++j) sh(i, j) = cov(shown[i], held[j]);
   }
-  if (p == 0) return;  // (no rotation to fit: nothing for a prior to do)
   const Eigen::LLT<Eigen::MatrixXd> llt(ss);
   if (llt.info() != Eigen::Success) return;  // (not positive definite even with the ridge: the diagonal prior)
   whiten = llt.matrixL().solve(Eigen::MatrixXd::Identity(p, p));
