@@ -5,9 +5,12 @@
 # tests/test_eval.cpp compares with the C++ one) and the quick-start picture. With
 # --dataset h36m, the Human3.6M model instead: weights/h36m.safetensors, its stages
 # (weights/h36m.provenance.json), its card (weights/h36m.md) and weights/h36m.eval.json (no
-# picture: Human3.6M's poses stay out of the repository, drawn or not).
+# picture: Human3.6M's poses stay out of the repository, drawn or not). With --dataset
+# h36m-xyz, the Human3.6M positions model: weights/h36m-xyz.safetensors, its stages, its card
+# (weights/h36m-xyz.md, from the 256-window, every-window and 8-window position protocols)
+# and weights/h36m-xyz.eval.json (the 256-window one, which tests/test_protocols.cpp compares).
 #
-#   scripts/reship.sh [--dataset cmu|h36m] [--new-lineage] CHECKPOINT STAGE.json [STAGE.json ...]
+#   scripts/reship.sh [--dataset cmu|h36m|h36m-xyz] [--new-lineage] CHECKPOINT STAGE.json [STAGE.json ...]
 #
 # CHECKPOINT: the run's best.pt or best_ema.pt. Each STAGE.json comes from
 #   tools/.venv/bin/python -m tools.model_card stage --status RUN/status.json --log RUN/train.log \
@@ -32,10 +35,11 @@ done
 case "$dataset" in
   cmu) card=README.md provenance=provenance.json default_data=cmu_mocap ;;
   h36m) card=h36m.md provenance=h36m.provenance.json default_data=h36m ;;
-  *) echo "reship.sh: --dataset $dataset: cmu or h36m" >&2; exit 2 ;;
+  h36m-xyz) card=h36m-xyz.md provenance=h36m-xyz.provenance.json default_data=h36m ;;
+  *) echo "reship.sh: --dataset $dataset: cmu, h36m or h36m-xyz" >&2; exit 2 ;;
 esac
 if [ $# -lt 2 ]; then
-  sed -n '2,21p' "$0" >&2
+  sed -n '2,24p' "$0" >&2
   exit 2
 fi
 # Paths as the caller gave them, before moving to the repository root.
@@ -91,36 +95,53 @@ if [ "$dataset" = cmu ]; then
   $py -m tools.pose_prior --weights "$tmp/$w" --data "$data" --output "$tmp/$w" \
     $([ "$extra" = True ] && echo --extra-walking)
 fi
-$mp eval -m "$tmp/$w" -d "$data" --json > "$tmp/eval8.json"
-$mp eval -m "$tmp/$w" -d "$data" --windows 64 --json > "$tmp/eval64.json"
-$py -m tools.eval_fixture eval --model "$tmp/$w" --data "$data" --out "$tmp/$dataset.eval.json"
-if [ "$dataset" = cmu ]; then  # the clean-room implementation covers the CMU protocol
-  $py -m tools.cleanroom_eval --model "$tmp/$w" --data "$data" --motionpred "$mp"
+if [ "$dataset" = h36m-xyz ]; then
+  # A positions model is measured by the position protocols (docs/EVALUATION.md, "Positions
+  # models"); the Python reference and the clean-room check take the 256 windows.
+  for p in 256 all srnn; do $mp eval -m "$tmp/$w" -d "$data" --windows $p --json > "$tmp/xyz_$p.json"; done
+  $py -m tools.eval_fixture positions --model "$tmp/$w" --h36m-data "$data" --windows 256 --out "$tmp/$dataset.eval.json"
+  $py -m tools.cleanroom_eval --model "$tmp/$w" --data "$data" --windows 256 --motionpred "$mp"
+  cpp_eval=$tmp/xyz_256.json keys="model_mpjpe zero_velocity_mpjpe" tol=1e-6 relative=1
+else
+  $mp eval -m "$tmp/$w" -d "$data" --json > "$tmp/eval8.json"
+  $mp eval -m "$tmp/$w" -d "$data" --windows 64 --json > "$tmp/eval64.json"
+  $py -m tools.eval_fixture eval --model "$tmp/$w" --data "$data" --out "$tmp/$dataset.eval.json"
+  if [ "$dataset" = cmu ]; then  # the clean-room implementation covers the CMU protocol
+    $py -m tools.cleanroom_eval --model "$tmp/$w" --data "$data" --motionpred "$mp"
+  fi
+  cpp_eval=$tmp/eval8.json keys="model zero_velocity" tol=1e-4 relative=0
 fi
-# The C++ and Python evaluations agree (what tests/test_eval.cpp will check of the shipped pair).
-$py - "$tmp/eval8.json" "$tmp/$dataset.eval.json" <<'PY'
+# The C++ and Python evaluations agree (what tests/test_eval.cpp and tests/test_protocols.cpp
+# will check of the shipped pair: radians to 1e-4, millimetres to 1e-6 of the value where it is over 1).
+$py - "$cpp_eval" "$tmp/$dataset.eval.json" "$keys" "$tol" "$relative" <<'PY'
 import json, sys
-cpp, ref = (json.load(open(p)) for p in sys.argv[1:])
+cpp, ref = (json.load(open(p)) for p in sys.argv[1:3])
+keys, tol, relative = sys.argv[3].split(), float(sys.argv[4]), sys.argv[5] == "1"
 worst = 0.0
 for name, entry in ref["actions"].items():
     if entry == "absent":
         if cpp["actions"][name] != "absent":
             sys.exit(f"reship.sh: {name}: absent in Python, evaluated in C++")
         continue
-    for key in ("model", "zero_velocity"):
+    for key in keys:
         for ms, v in entry[key].items():
-            d = abs(cpp["actions"][name][key][ms] - v)
-            if not d <= 1e-4:
+            d = abs(cpp["actions"][name][key][ms] - v) / (max(1.0, abs(v)) if relative else 1.0)
+            if not d <= tol:
                 sys.exit(f"reship.sh: {name} {key} at {ms} ms: C++ {cpp['actions'][name][key][ms]}, Python {v}")
             worst = max(worst, d)
 print(f"C++ and Python evaluations agree to {worst:.2g}")
 PY
 
 # The evaluations name the file they read: the shipped path, not the temporary one.
-for f in eval8 eval64 $dataset.eval; do sed -i "s#$tmp/$w#weights/$w#g" "$tmp/$f.json"; done
+for f in "$tmp"/*.json; do sed -i "s#$tmp/$w#weights/$w#g" "$f"; done
 # The card reads the weights only for their sha256 and size; the picture's title, only the file name.
-$py -m tools.model_card --weights "$tmp/$w" --eval "$tmp/eval8.json" --eval64 "$tmp/eval64.json" \
-  --provenance "$tmp/provenance.json" --out "$tmp/$card"
+if [ "$dataset" = h36m-xyz ]; then
+  $py -m tools.model_card --weights "$tmp/$w" --provenance "$tmp/provenance.json" --positions "$tmp/xyz_256.json" \
+    --positions "$tmp/xyz_all.json" --positions "$tmp/xyz_srnn.json" --out "$tmp/$card"
+else
+  $py -m tools.model_card --weights "$tmp/$w" --eval "$tmp/eval8.json" --eval64 "$tmp/eval64.json" \
+    --provenance "$tmp/provenance.json" --out "$tmp/$card"
+fi
 targets=("weights/$w" "weights/$provenance" "weights/$dataset.eval.json" "weights/$card")
 sources=("$w" provenance.json "$dataset.eval.json" "$card")
 if [ "$dataset" = cmu ]; then
