@@ -51,6 +51,8 @@ stages=()
 for f in "$@"; do stages+=("$(realpath -- "$f")"); done
 data=$(realpath -m -- "${CONVMOTION_DATA:-$(dirname "$0")/../../shared/data/$default_data}")
 cd "$(dirname "$0")/.."
+# Relative to the repository, as the evaluations record it: no machine's own path in weights/.
+data=$(realpath -m --relative-to=. -- "$data")
 py=tools/.venv/bin/python
 mp=build/motionpred
 for f in "$py" "$mp"; do

@@ -525,7 +525,7 @@ relative to the root with the global translation and rotation removed (docs/FORM
 a frame holds"). Trained with the reference PyTorch module by `python -m tools.train --dataset
 h36m --representation xyz` and exported by `tools/export.py`. This card is written by
 `tools/model_card.py`: every evaluation figure is what `motionpred eval` printed, and the
-validation table is the run's own record, kept in `{args.provenance}`.
+validation table is the run's own record, kept in `weights/{name.removesuffix('.safetensors')}.provenance.json`.
 
 **Licence.** Trained on Human3.6M (vision.imar.ro/human3.6m), whose licence allows academic
 research only: this model is for research use. No Human3.6M data is in this repository;

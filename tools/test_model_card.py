@@ -138,6 +138,8 @@ def test_positions_card_names_the_frames_and_gives_each_protocols_verdicts(tmp_p
     assert "80 ms 12.5 (at or below 16.6)" in card and "1000 ms 120.0 (at or below 124.2)" in card
     assert "python -m tools.eval_fixture positions --model weights/h36m_xyz_small.safetensors" in card
     assert "| 7,500 | 55.50 | 54.40 |" in card  # a positions run's validation in mm
+    # The stages are read from a temporary file (scripts/reship.sh) but named where they ship.
+    assert "kept in `weights/h36m_xyz_small.provenance.json`" in card and str(prov) not in card
 
 
 def test_a_positions_model_card_needs_its_evaluations():
