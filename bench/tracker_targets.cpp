@@ -392,7 +392,6 @@ int main(int argc, char** argv) {
       person.offset_mm *= c.size;
       std::mt19937 rng(7);
       std::normal_distribution<double> noise(0.0, c.noise_mm > 0 ? c.noise_mm : 1.0);
-      double err[3] = {0, 0, 0}, ref[3] = {0, 0, 0};
       std::vector<std::array<double, 6>> per_window;  // this row's error and reference at the 3 horizons
       int refused = 0, pushes = 0;
       for (const Window& w : windows) {
@@ -424,11 +423,6 @@ int main(int argc, char** argv) {
           convmotion::RootState for_future = after_seed;
           convmotion::world_positions(person, raw.data(), kHorizon, 40, future_xyz.data(), &for_future);
           const std::vector<float> future = convmotion::testing::tracker_view(sk, set, future_xyz, kHorizon);
-          for (int k = 0; k < 3; ++k) {
-            const size_t at = static_cast<size_t>(kReport[k]) * r.size() * 3;
-            err[k] += mean_distance(future.data() + at, truth.data() + at, r.size());
-            ref[k] += mean_distance(reference.data() + at, truth.data() + at, r.size());
-          }
           record(per_window, future, reference, truth, r.size());
           continue;
         }
@@ -458,13 +452,14 @@ int main(int argc, char** argv) {
         std::vector<float> future = t.forecast(kHorizon);
         if (c.moved)
           for (size_t i = 0; i < future.size(); i += 3) from_moved(&future[i]);
-        for (int k = 0; k < 3; ++k) {
-          const size_t at = static_cast<size_t>(kReport[k]) * r.size() * 3;
-          err[k] += mean_distance(future.data() + at, truth.data() + at, r.size());
-          ref[k] += mean_distance(reference.data() + at, truth.data() + at, r.size());
-        }
         record(per_window, future, reference, truth, r.size());
       }
+      double err[3] = {0, 0, 0}, ref[3] = {0, 0, 0};  // summed over the windows, in order
+      for (const std::array<double, 6>& w : per_window)
+        for (size_t k = 0; k < 3; ++k) {
+          err[k] += w[k];
+          ref[k] += w[3 + k];
+        }
       const std::array<std::pair<double, double>, 3> ci = ratio_intervals(per_window);
       std::printf(
           "| %s | %.2f / %.2f / %.2f | %.2f-%.2f / %.2f-%.2f / %.2f-%.2f | %.1f / %.1f / %.1f (%.1f / %.1f / %.1f) | "
